@@ -1,7 +1,7 @@
 //! `servolab run` end to end: the files, their agreement with the library, determinism, the
 //! report's structure, the user-data mode and bad input.
 //!
-//! The runs here use 16 384 tuner candidates instead of the default 2²⁰ to keep the test quick;
+//! The runs here use 16 384 tuner candidates instead of the default 2¹⁶ to keep the test quick;
 //! everything else is the default configuration.
 
 use std::path::{Path, PathBuf};

@@ -332,6 +332,66 @@ impl Controller {
         c
     }
 
+    /// The same D(z) written as a controller of the richer form `kind`, when `kind` contains
+    /// this one; `None` otherwise (and for `kind` equal to the own form, the controller itself).
+    ///
+    /// Exact embeddings set the extra pole to z = 0 (a PD is a lead with a = 0; a PI is a PID
+    /// with b2 = 0; a PID is a PIDlead with a = 0). A form without the integrator goes into one
+    /// with it by putting a zero at z = 1 − `integrator_offset` next to the pole at z = 1: the
+    /// result differs from D(z) by the factor (z − 1 + δ)/(z − 1), which is 1 away from ω = 0 to
+    /// within δ/|e^{jωT} − 1| and, in a loop around an integrating plant, adds a closed-loop pole
+    /// near z = 1 − δ. The tuner uses these as warm starts: the optimum of a form can then never
+    /// be worse than that of a form it contains, up to that δ.
+    pub fn embed_in(&self, kind: ControllerKind, integrator_offset: f64) -> Option<Controller> {
+        use ControllerKind as K;
+        // The integrator-cancelling zero: z + c with c = −(1 − δ).
+        let c = -(1.0 - integrator_offset);
+        let k = self.gain();
+        // D(z) as K (z + n1) z/(z (z + a)), or K (z + n1) z/(z (z − 1)) when `integrating`.
+        let (n1, a, integrating) = match *self {
+            Controller::P { .. } => (0.0, 0.0, false),
+            Controller::Pd { b, .. } => (b, 0.0, false),
+            Controller::Lead { a, b, .. } => (b, a, false),
+            Controller::Pi { b, .. } => (b, 0.0, true),
+            Controller::Pid { b1, b2, .. } => {
+                return match kind {
+                    K::Pid => Some(*self),
+                    K::PidLead => Some(Controller::PidLead { a: 0.0, b1, b2, k }),
+                    _ => None,
+                };
+            }
+            Controller::PidLead { .. } => return (kind == K::PidLead).then_some(*self),
+        };
+        if kind == self.kind() {
+            return Some(*self);
+        }
+        match (kind, integrating) {
+            (K::Pd, false) if a == 0.0 => Some(Controller::Pd { b: n1, k }),
+            (K::Lead, false) => Some(Controller::Lead { a, b: n1, k }),
+            (K::Pi, false) if a == 0.0 && n1 == 0.0 => Some(Controller::Pi { b: c, k }),
+            // K (z + n1) z/(z (z − 1)) for a PI; K (z + n1)(z + c)/(z (z − 1)) otherwise.
+            (K::Pid, true) => Some(Controller::Pid { b1: n1, b2: 0.0, k }),
+            (K::Pid, false) if a == 0.0 => Some(Controller::Pid {
+                b1: n1 + c,
+                b2: n1 * c,
+                k,
+            }),
+            (K::PidLead, true) => Some(Controller::PidLead {
+                a: 0.0,
+                b1: n1,
+                b2: 0.0,
+                k,
+            }),
+            (K::PidLead, false) => Some(Controller::PidLead {
+                a,
+                b1: n1 + c,
+                b2: n1 * c,
+                k,
+            }),
+            _ => None,
+        }
+    }
+
     /// Monic numerator and denominator of D(z)/K, descending.
     fn monic_parts(&self) -> (Vec<f64>, Vec<f64>) {
         match *self {
@@ -434,6 +494,82 @@ mod tests {
     use super::*;
     use num_complex::Complex64;
 
+    fn one_of_each() -> [Controller; 6] {
+        [
+            Controller::P { k: 0.3 },
+            Controller::Pi { b: -0.9, k: 0.01 },
+            Controller::Lead {
+                a: -0.6,
+                b: -0.92,
+                k: 0.004,
+            },
+            Controller::Pd { b: -0.9, k: 0.02 },
+            Controller::Pid {
+                b1: -1.8,
+                b2: 0.81,
+                k: 0.02,
+            },
+            Controller::PidLead {
+                a: -0.3,
+                b1: -1.8,
+                b2: 0.81,
+                k: 0.02,
+            },
+        ]
+    }
+
+    /// Every embedding reproduces D(z): exactly when the extra pole goes to z = 0, and within
+    /// the factor (z − 1 + δ)/(z − 1) (evaluated independently here) when a zero cancels the
+    /// integrator.
+    #[test]
+    fn embeddings_reproduce_the_controller() {
+        let t = 0.04;
+        let delta = 1e-4;
+        let sources = one_of_each();
+        let points = [Complex64::new(0.3, 0.8), Complex64::from_polar(1.0, 2.0)];
+        let mut embedded = 0;
+        for source in sources {
+            let d = source.transfer_function(t).unwrap();
+            let has_integrator = matches!(
+                source.kind(),
+                ControllerKind::Pi | ControllerKind::Pid | ControllerKind::PidLead
+            );
+            for kind in ControllerKind::ALL {
+                let Some(e) = source.embed_in(kind, delta) else {
+                    continue;
+                };
+                assert_eq!(e.kind(), kind);
+                embedded += 1;
+                let de = e.transfer_function(t).unwrap();
+                let target_integrates = matches!(
+                    kind,
+                    ControllerKind::Pi | ControllerKind::Pid | ControllerKind::PidLead
+                );
+                for z in points {
+                    let factor = if target_integrates && !has_integrator {
+                        (z - 1.0 + delta) / (z - 1.0)
+                    } else {
+                        Complex64::new(1.0, 0.0)
+                    };
+                    let want = d.evaluate(z) * factor;
+                    let got = de.evaluate(z);
+                    assert!(
+                        (got - want).norm() <= 1e-12 * want.norm(),
+                        "{source} in {kind}: {got} against {want}"
+                    );
+                }
+            }
+        }
+        // P: 6 forms; PI: PI, PID, PIDlead; lead: lead, PIDlead; PD: PD, lead, PID, PIDlead;
+        // PID: PID, PIDlead; PIDlead: itself.
+        assert_eq!(embedded, 6 + 3 + 2 + 4 + 2 + 1);
+        assert!(
+            Controller::Pi { b: -0.9, k: 0.01 }
+                .embed_in(ControllerKind::Lead, delta)
+                .is_none()
+        );
+    }
+
     #[test]
     fn parameters_are_checked() {
         let k = ControllerKind::Lead;
@@ -464,27 +600,7 @@ mod tests {
     #[test]
     fn forms_agree_with_each_other() {
         let t = 0.04;
-        let controllers = [
-            Controller::P { k: 0.3 },
-            Controller::Pi { b: -0.9, k: 0.01 },
-            Controller::Lead {
-                a: -0.6,
-                b: -0.92,
-                k: 0.004,
-            },
-            Controller::Pd { b: -0.9, k: 0.02 },
-            Controller::Pid {
-                b1: -1.8,
-                b2: 0.81,
-                k: 0.02,
-            },
-            Controller::PidLead {
-                a: -0.3,
-                b1: -1.8,
-                b2: 0.81,
-                k: 0.02,
-            },
-        ];
+        let controllers = one_of_each();
         let z = Complex64::new(0.3, 0.8);
         for c in controllers {
             let d = c.transfer_function(t).unwrap();

@@ -144,16 +144,55 @@ fn unstable_start_and_bad_bounds_are_refused() {
     let r = reference();
     let options = TuneOptions {
         candidates: 64,
-        start: Some(servolab::controller::Controller::Lead {
+        starts: vec![servolab::controller::Controller::Lead {
             a: -0.6,
             b: -0.92,
             k: 0.5,
-        }),
+        }],
         ..TuneOptions::for_plant(ControllerKind::Lead, &plant, &r).unwrap()
     };
     let err = tune(&[plant], &r, &LoopOptions::default(), &options, &Silent).unwrap_err();
     assert!(
         matches!(err, servolab::Error::UnstableStart { .. }),
         "{err}"
+    );
+}
+
+/// A warm start makes a larger form at least as good as the smaller form inside it: the tuned
+/// lead, written as a PIDlead (its integrator cancelled by a zero at 1 − 10⁻⁴), starts the
+/// PIDlead tuner, whose result is then no worse than the lead's RMS (the comparison value) up to
+/// the gain back-off of a start that misses a margin (at most 5 % in K; the RMS bound allows 2 %).
+#[test]
+fn warm_start_from_a_smaller_form() {
+    let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+    let r = reference();
+    let loop_options = LoopOptions::default();
+    let lead_options = TuneOptions {
+        candidates: 1 << 12,
+        local_evaluations: 200,
+        ..TuneOptions::for_plant(ControllerKind::Lead, &plant, &r).unwrap()
+    };
+    let lead = tune(
+        std::slice::from_ref(&plant),
+        &r,
+        &loop_options,
+        &lead_options,
+        &Silent,
+    )
+    .unwrap();
+    let warm = lead.best.embed_in(ControllerKind::PidLead, 1e-4).unwrap();
+    let options = TuneOptions {
+        candidates: 1 << 10,
+        local_evaluations: 200,
+        starts: vec![warm],
+        ..TuneOptions::for_plant(ControllerKind::PidLead, &plant, &r).unwrap()
+    };
+    let pidlead = tune(&[plant], &r, &loop_options, &options, &Silent).unwrap();
+    assert!(pidlead.best_score.feasible);
+    assert!(
+        pidlead.best_score.rms_error_counts <= lead.best_score.rms_error_counts * 1.02,
+        "PIDlead {} against lead {}",
+        pidlead.best_score.rms_error_counts,
+        lead.best_score.rms_error_counts
     );
 }

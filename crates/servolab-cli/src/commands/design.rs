@@ -194,7 +194,7 @@ fn run_tuning(
         max_chatter_v: args.max_chatter_v,
     };
     if let Some(path) = &args.start {
-        options.start = Some(start_from(path, kind)?);
+        options.starts = vec![start_from(path, kind)?];
     }
     let show = !args.json && std::io::stderr().is_terminal();
     let progress = Bars::new(show);

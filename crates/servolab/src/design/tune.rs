@@ -19,11 +19,19 @@
 //! checked against scipy's unscrambled points), a Latin hypercube, or a full grid
 //! ([`Sampling`]). The batch evaluator ([`crate::design::batch`]) runs them all on every model.
 //! The cheap figures (RMS, peak |v|, chatter, completion) rank them; the expensive ones (poles,
-//! margins) are checked in rank order until a candidate passes.
+//! margins) are checked in rank order (in parallel blocks, taken in order) until three pass.
 //!
 //! **Local stage.** COBYLA (`cobyla`, derivative-free, bounded, with the constraints above as
-//! inequality constraints) refines the best three distinct feasible candidates in the unit cube
-//! of the box, with the single-run simulator; the best feasible result of both stages is returned.
+//! inequality constraints) refines the best three feasible candidates of the global stage
+//! (initial step 0.02 of the unit cube, about their spacing) and every given start
+//! ([`TuneOptions::starts`], initial step 0.002) in the unit cube of the box, with the
+//! single-run simulator, 300 objective evaluations each by default, the refinements in
+//! parallel; the best feasible result of both stages is returned. A given start that misses a
+//! constraint is first backed off in gain to the first feasible point of
+//! K × {0.9999, 0.999, 0.995, 0.99, 0.98, 0.95}: the warm starts `servolab run` gives, a smaller
+//! form's tuned design written in the larger form ([`Controller::embed_in`]), sit on a margin
+//! constraint that the embedding misses by a hair. With them a form is never worse than a form
+//! it contains, and 2¹⁶ global candidates reach what 2²⁰ did without them.
 //!
 //! **Pareto front.** Among the global stage's candidates that meet every constraint except the
 //! peak limit, the designs not beaten on both RMS and peak |v| ([`TuneResult::pareto_front`]).
@@ -43,6 +51,8 @@
 //! ```
 
 use std::cell::RefCell;
+
+use rayon::prelude::*;
 
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
@@ -151,17 +161,20 @@ impl ParameterBox {
 
     /// Maps a point of the unit cube to parameter values.
     pub fn map(&self, unit: &[f64]) -> Vec<f64> {
-        self.bounds
-            .iter()
-            .zip(unit)
-            .map(|(b, &u)| {
-                let u = u.clamp(0.0, 1.0);
-                match b.scale {
-                    Scale::Linear => b.min + (b.max - b.min) * u,
-                    Scale::Log => (b.min.ln() + (b.max.ln() - b.min.ln()) * u).exp(),
-                }
-            })
-            .collect()
+        let mut values = unit[..unit.len().min(self.bounds.len())].to_vec();
+        self.map_in_place(&mut values);
+        values
+    }
+
+    /// [`ParameterBox::map`] over the same slice.
+    pub fn map_in_place(&self, unit: &mut [f64]) {
+        for (b, u) in self.bounds.iter().zip(unit.iter_mut()) {
+            let x = u.clamp(0.0, 1.0);
+            *u = match b.scale {
+                Scale::Linear => b.min + (b.max - b.min) * x,
+                Scale::Log => (b.min.ln() + (b.max.ln() - b.min.ln()) * x).exp(),
+            };
+        }
     }
 
     /// Maps parameter values to the unit cube (the inverse of [`ParameterBox::map`]).
@@ -248,13 +261,15 @@ pub struct TuneOptions {
     pub robustness: Robustness,
     /// Objective evaluations of each local refinement.
     pub local_evaluations: usize,
-    /// An optional starting design, refined too (must be stable on every model).
-    pub start: Option<Controller>,
+    /// Starting designs refined besides the global stage's best (each of the form and stable on
+    /// every model), e.g. the pole-placement design or a smaller form's tuned design
+    /// ([`Controller::embed_in`]).
+    pub starts: Vec<Controller>,
 }
 
 impl TuneOptions {
     /// Defaults for `kind` on `plant`: the default box, 2²⁰ Sobol candidates, seed 6, worst case,
-    /// 1500 local evaluations.
+    /// 300 objective evaluations per local refinement.
     pub fn for_plant(
         kind: ControllerKind,
         plant: &TransferFunction<Discrete>,
@@ -267,8 +282,8 @@ impl TuneOptions {
             sampling: Sampling::Sobol,
             seed: 6,
             robustness: Robustness::WorstCase,
-            local_evaluations: 1500,
-            start: None,
+            local_evaluations: 300,
+            starts: Vec::new(),
         })
     }
 }
@@ -340,7 +355,8 @@ pub struct TuneResult {
     pub best: Controller,
     /// Its figures.
     pub best_score: Score,
-    /// The best feasible candidate of the global stage, before refinement.
+    /// The best feasible candidate of the global stage, before refinement (when the global stage
+    /// found none, the first feasible starting design).
     pub global_best: Controller,
     /// Its figures.
     pub global_best_score: Score,
@@ -377,14 +393,14 @@ pub fn tune(
         loop_options,
         options,
     };
-    if let Some(start) = options.start {
+    for start in &options.starts {
         if start.kind() != kind {
             return Err(Error::DesignFailed {
                 kind: kind.name().into(),
                 reason: format!("the starting design is a {} controller", start.kind()),
             });
         }
-        let s = judge.score(&start)?;
+        let s = judge.score(start)?;
         if s.spectral_radius >= 1.0 {
             return Err(Error::UnstableStart {
                 controller: start.to_string(),
@@ -394,10 +410,10 @@ pub fn tune(
     }
     let p = kind.parameter_names().len();
     let unit = sample_unit_cube(options.sampling, options.candidates.max(1), p, options.seed);
-    let rows: Vec<f64> = unit
-        .chunks(p)
-        .flat_map(|u| options.parameter_box.map(u))
-        .collect();
+    let mut rows = unit;
+    for u in rows.chunks_mut(p) {
+        options.parameter_box.map_in_place(u);
+    }
     let cheap = judge.global_stage(&rows, progress)?;
     let count = rows.len() / p;
     let limit = options.constraints.max_peak_command_v;
@@ -412,26 +428,40 @@ pub fn tune(
     });
     let passing = ranked.len();
     let controller_at = |i: usize| controller_from(kind, &rows[i * p..(i + 1) * p]);
-    // Screening: poles and margins in rank order; keep the first three feasible ones.
+    // Screening: poles and margins in rank order; keep the first three feasible ones. Blocks of
+    // candidates are checked in parallel and taken in order, so the result is that of the serial
+    // loop.
     progress.begin(Stage::Screening, ranked.len() as u64);
-    let mut starts: Vec<(Controller, Score)> = Vec::new();
-    for &i in &ranked {
-        progress.advance(1);
-        let c = controller_at(i)?;
-        let s = judge.score(&c)?;
-        if s.feasible {
-            starts.push((c, s));
-            if starts.len() == 3 {
-                break;
+    let mut starts: Vec<(Controller, Score, f64)> = Vec::new();
+    'screen: for block in ranked.chunks(SCREENING_BLOCK) {
+        let scored = block
+            .par_iter()
+            .map(|&i| {
+                let c = controller_at(i)?;
+                let s = judge.score(&c)?;
+                progress.advance(1);
+                Ok((c, s))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (c, s) in scored {
+            if s.feasible {
+                starts.push((c, s, GLOBAL_START_STEP));
+                if starts.len() == 3 {
+                    break 'screen;
+                }
             }
         }
     }
     progress.end();
-    if let Some(start) = options.start {
-        let s = judge.score(&start)?;
-        starts.push((start, s));
+    for start in &options.starts {
+        let (c, s) = judge.backed_off(start)?;
+        starts.push((c, s, GIVEN_START_STEP));
     }
-    let Some((global_best, global_best_score)) = starts.iter().find(|(_, s)| s.feasible).cloned()
+    // The global stage's best (the first screened start), else the first feasible given start.
+    let Some((global_best, global_best_score)) = starts
+        .iter()
+        .find(|(_, s, _)| s.feasible)
+        .map(|(c, s, _)| (*c, s.clone()))
     else {
         return Err(Error::NoFeasibleDesign {
             kind: kind.name().into(),
@@ -444,10 +474,19 @@ pub fn tune(
         Stage::Local,
         (starts.len() * options.local_evaluations) as u64,
     );
-    let mut best = (global_best, global_best_score.clone());
+    let mut best = starts
+        .iter()
+        .filter(|(_, s, _)| s.feasible)
+        .min_by(|(_, x, _), (_, y, _)| x.rms_error_counts.total_cmp(&y.rms_error_counts))
+        .map(|(c, s, _)| (*c, s.clone()))
+        .unwrap_or((global_best, global_best_score.clone()));
     let mut local_evaluations = 0;
-    for (c, _) in &starts {
-        let (refined, used) = judge.refine(c, progress)?;
+    // The refinements are independent: run in parallel, taken in order.
+    let refinements = starts
+        .par_iter()
+        .map(|(c, _, step)| judge.refine(c, *step, progress))
+        .collect::<Result<Vec<_>>>()?;
+    for (refined, used) in refinements {
         local_evaluations += used;
         if let Some((rc, rs)) = refined
             && rs.feasible
@@ -471,6 +510,22 @@ pub fn tune(
         options: options.clone(),
     })
 }
+
+/// COBYLA's initial step (in the unit cube) from a global-stage candidate: about the spacing of
+/// the candidates.
+const GLOBAL_START_STEP: f64 = 0.02;
+/// COBYLA's initial step from a given start (typically near-optimal already, e.g. a smaller
+/// form's tuned design).
+const GIVEN_START_STEP: f64 = 0.002;
+
+/// Candidates verified in parallel at a time for the Pareto front.
+const PARETO_BLOCK: usize = 64;
+
+/// Gain factors tried, in order, on a given start that misses a constraint.
+const GAIN_BACK_OFF: [f64; 6] = [0.9999, 0.999, 0.995, 0.99, 0.98, 0.95];
+
+/// Ranked candidates checked in parallel at a time by the screening.
+const SCREENING_BLOCK: usize = 32;
 
 /// The cheap figures of one global candidate.
 #[derive(Debug, Clone, Copy)]
@@ -596,10 +651,29 @@ impl Judge<'_> {
         })
     }
 
+    /// A given start as it is when feasible, else the first of its gain backed off by
+    /// [`GAIN_BACK_OFF`] that is (a smaller form's optimum sits on a margin or peak constraint,
+    /// and its embedding in a larger form misses it by a hair), else as it is.
+    fn backed_off(&self, start: &Controller) -> Result<(Controller, Score)> {
+        let s = self.score(start)?;
+        if s.feasible {
+            return Ok((*start, s));
+        }
+        for factor in GAIN_BACK_OFF {
+            let c = start.with_gain(start.gain() * factor);
+            let t = self.score(&c)?;
+            if t.feasible {
+                return Ok((c, t));
+            }
+        }
+        Ok((*start, s))
+    }
+
     /// COBYLA from `start` in the unit cube of the box; returns the best feasible point seen.
     fn refine(
         &self,
         start: &Controller,
+        step: f64,
         progress: &dyn Progress,
     ) -> Result<(Option<(Controller, Score)>, usize)> {
         let pbox = &self.options.parameter_box;
@@ -670,7 +744,7 @@ impl Judge<'_> {
             &constraints,
             (),
             self.options.local_evaluations,
-            cobyla::RhoBeg::All(0.02),
+            cobyla::RhoBeg::All(step),
             Some(cobyla::StopTols {
                 ftol_rel: 1e-10,
                 ..cobyla::StopTols::default()
@@ -694,29 +768,53 @@ impl Judge<'_> {
         // In order of increasing peak, a candidate is on the verified front exactly when its RMS
         // is below that of every verified candidate with a lower peak: one pass, verifying only
         // the candidates that would improve the front.
+        // Blocks are verified in parallel (those that could improve the front as it stood at
+        // the block's start), then taken in order: the result is that of the serial pass.
         let mut points: Vec<ParetoPoint> = Vec::new();
         let mut best_rms = f64::INFINITY;
-        for &i in &order {
-            if cheap[i].objective >= best_rms {
-                continue;
-            }
-            let c = controller_from(kind, &rows[i * p..(i + 1) * p])?;
-            let s = self.score(&c)?;
-            let ok = s.spectral_radius < 1.0
-                && s.gain_margin_db
-                    .is_none_or(|g| g >= self.options.constraints.min_gain_margin_db)
-                && s.phase_margin_deg
-                    .is_none_or(|m| m >= self.options.constraints.min_phase_margin_deg);
-            if ok {
-                best_rms = cheap[i].objective;
-                points.push(ParetoPoint {
-                    controller: c,
-                    rms_error_counts: cheap[i].objective,
-                    peak_command_v: cheap[i].peak_v,
-                });
+        for block in order.chunks(PARETO_BLOCK) {
+            let verified = block
+                .par_iter()
+                .map(|&i| {
+                    if cheap[i].objective >= best_rms {
+                        return Ok(None);
+                    }
+                    let c = controller_from(kind, &rows[i * p..(i + 1) * p])?;
+                    Ok(self.robust(&c)?.then_some(c))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            for (&i, c) in block.iter().zip(verified) {
+                if let Some(c) = c
+                    && cheap[i].objective < best_rms
+                {
+                    best_rms = cheap[i].objective;
+                    points.push(ParetoPoint {
+                        controller: c,
+                        rms_error_counts: cheap[i].objective,
+                        peak_command_v: cheap[i].peak_v,
+                    });
+                }
             }
         }
         Ok(points)
+    }
+
+    /// Stable with the minimum margins on every model (the checks the global stage cannot make).
+    fn robust(&self, controller: &Controller) -> Result<bool> {
+        let c = &self.options.constraints;
+        let d = controller.transfer_function(self.models[0].sample_time_s())?;
+        for model in self.models {
+            let m = margins(&d.series(model)?)?;
+            let ok = m.closed_loop_spectral_radius < 1.0
+                && m.gain_margin
+                    .is_none_or(|g| g.gain_margin_db.abs() >= c.min_gain_margin_db)
+                && m.phase_margin
+                    .is_none_or(|p| p.phase_margin_deg >= c.min_phase_margin_deg);
+            if !ok {
+                return Ok(false);
+            }
+        }
+        Ok(true)
     }
 }
 

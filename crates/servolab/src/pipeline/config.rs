@@ -112,7 +112,8 @@ pub struct DesignConfig {
     pub damping_ratio: f64,
     /// Natural frequency ωn of the target, rad/s; default: the reference's suggested ωn.
     pub natural_frequency_rad_s: Option<f64>,
-    /// Candidates of each tuner's global stage.
+    /// Candidates of each tuner's global stage (default 2¹⁶: with the warm starts from the
+    /// smaller forms the run reaches the designs of 2²⁰ in a fraction of the time).
     pub candidates: usize,
     /// Seed of the tuners' sampling.
     pub seed: u64,
@@ -138,7 +139,7 @@ impl Default for DesignConfig {
             ],
             damping_ratio: 0.7,
             natural_frequency_rad_s: None,
-            candidates: 1 << 20,
+            candidates: 1 << 16,
             seed: 6,
             robustness: Robustness::WorstCase,
             model_set: ModelSetChoice::Validated,
@@ -348,7 +349,8 @@ forms = ["p", "pi", "lead", "pd", "pid", "pidlead"]  # pole placement for each
 tuned_forms = ["lead", "pd", "pid", "pidlead"]       # also tuned automatically
 damping_ratio = 0.7           # ζ of the pole-placement target
 # natural_frequency_rad_s = 12.0  # ωn of the target; default: the reference's suggested ωn
-candidates = 1048576          # global-stage candidates per tuned form (Sobol points)
+candidates = 65536            # global-stage candidates per tuned form (Sobol points); the
+                              # smaller forms' tuned designs are refined too (warm starts)
 seed = 6                      # seed of the tuners' sampling
 robustness = "worst_case"     # or "mean": over the model set
 model_set = "validated"       # or "chosen": which identified models the tuners must satisfy

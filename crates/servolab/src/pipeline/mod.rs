@@ -18,7 +18,11 @@
 //!    default.
 //! 4. **Designs**: pole placement for every form in `design.forms` (P and PI as the brief's
 //!    counter-examples), automatic tuning for `design.tuned_forms`, each evaluated on the chosen
-//!    model (margins, Bode, step, root locus, the trajectory run: the *predicted* RMS).
+//!    model (margins, Bode, step, root locus, the trajectory run: the *predicted* RMS). The tuned
+//!    forms go smallest first (PD, lead, PID, PIDlead); each tuner refines, besides its global
+//!    stage's best, the form's pole-placement design and the tuned designs of the forms it
+//!    contains ([`Controller::embed_in`], the integrator-cancelling zero at z = 1 − 10⁻⁴), so a
+//!    PIDlead is never worse than the lead inside it.
 //! 5. **Lab**: every design on the virtual rig ([`crate::lab`]): the *measured* RMS. Only this
 //!    stage and the data stage see the rig; identification and design see data and models.
 //!
@@ -225,40 +229,74 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
     };
     let reference = &trajectory.position_counts;
 
-    let mut designs = Vec::new();
-    let mut failures = Vec::new();
+    let mut analytic = Vec::new();
     for &kind in &config.design.forms {
         progress.stage(&format!("design: {kind} by pole placement"));
-        let analytic = design(&plant, kind, &target)?;
-        designs.push(outcome_of_analytic(
+        let a = design(&plant, kind, &target)?;
+        let outcome = outcome_of_analytic(&plant, &a, reference, &loop_options)?;
+        analytic.push((a, outcome));
+    }
+    // Tuned forms smallest first, so that each can start from the tuned designs of the forms it
+    // contains (Controller::embed_in): a PIDlead is never worse than the lead it contains.
+    let mut to_tune: Vec<ControllerKind> = config
+        .design
+        .forms
+        .iter()
+        .copied()
+        .filter(|k| config.design.tuned_forms.contains(k))
+        .collect();
+    to_tune.sort_by_key(|k| nesting_rank(*k));
+    let models: Vec<_> = model_set.iter().map(|m| m.plant.clone()).collect();
+    let mut tuned: Vec<(
+        ControllerKind,
+        std::result::Result<DesignOutcome, DesignFailure>,
+    )> = Vec::new();
+    for kind in to_tune {
+        progress.stage(&format!("design: {kind} tuned"));
+        let own = analytic
+            .iter()
+            .find(|(a, _)| a.kind == kind)
+            .map(|(a, _)| a.controller);
+        let smaller = tuned
+            .iter()
+            .filter_map(|(_, t)| t.as_ref().ok())
+            .filter_map(|d| {
+                d.predicted
+                    .controller
+                    .embed_in(kind, WARM_START_INTEGRATOR_OFFSET)
+            });
+        let candidates: Vec<Controller> = own.into_iter().chain(smaller).collect();
+        let options = tune_options(
+            config,
+            kind,
             &plant,
-            &analytic,
             reference,
+            &candidates,
+            &models,
             &loop_options,
-        )?);
-        if config.design.tuned_forms.contains(&kind) {
-            progress.stage(&format!("design: {kind} tuned"));
-            let models: Vec<_> = model_set.iter().map(|m| m.plant.clone()).collect();
-            let options = tune_options(
-                config,
+        )?;
+        let outcome = match tune(&models, reference, &loop_options, &options, progress) {
+            Ok(result) => Ok(outcome_of_tuned(&plant, &result, reference, &loop_options)?),
+            // A form the tuner cannot satisfy is a finding of the run, not its end.
+            Err(e @ Error::NoFeasibleDesign { .. }) => Err(DesignFailure {
                 kind,
-                &plant,
-                reference,
-                &analytic.controller,
-                &models,
-                &loop_options,
-            )?;
-            match tune(&models, reference, &loop_options, &options, progress) {
-                Ok(tuned) => {
-                    designs.push(outcome_of_tuned(&plant, &tuned, reference, &loop_options)?)
-                }
-                // A form the tuner cannot satisfy is a finding of the run, not its end.
-                Err(e @ Error::NoFeasibleDesign { .. }) => failures.push(DesignFailure {
-                    kind,
-                    method: DesignMethod::Tuned,
-                    reason: e.to_string(),
-                }),
-                Err(e) => return Err(e),
+                method: DesignMethod::Tuned,
+                reason: e.to_string(),
+            }),
+            Err(e) => return Err(e),
+        };
+        tuned.push((kind, outcome));
+    }
+    // Designs and failures in the configured order of the forms, each form's tuned design after
+    // its pole-placement one.
+    let mut designs = Vec::new();
+    let mut failures = Vec::new();
+    for (a, outcome) in analytic {
+        designs.push(outcome);
+        if let Some(i) = tuned.iter().position(|(k, _)| *k == a.kind) {
+            match tuned.remove(i).1 {
+                Ok(d) => designs.push(d),
+                Err(f) => failures.push(f),
             }
         }
     }
@@ -394,13 +432,28 @@ fn choose_models(config: &RunConfig, id: &Identification) -> Result<(ModelFile, 
     Ok((model, set))
 }
 
+/// Offset δ of the integrator-cancelling zero of a warm start (Controller::embed_in).
+const WARM_START_INTEGRATOR_OFFSET: f64 = 1e-4;
+
+/// Forms in an order where every form comes after the forms it contains.
+fn nesting_rank(kind: ControllerKind) -> u8 {
+    match kind {
+        ControllerKind::P => 0,
+        ControllerKind::Pd => 1,
+        ControllerKind::Pi => 2,
+        ControllerKind::Lead => 3,
+        ControllerKind::Pid => 4,
+        ControllerKind::PidLead => 5,
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn tune_options(
     config: &RunConfig,
     kind: ControllerKind,
     plant: &TransferFunction<Discrete>,
     reference: &[f64],
-    start: &Controller,
+    starts: &[Controller],
     models: &[TransferFunction<Discrete>],
     loop_options: &LoopOptions,
 ) -> Result<TuneOptions> {
@@ -409,17 +462,23 @@ fn tune_options(
     options.seed = config.design.seed;
     options.robustness = config.design.robustness;
     options.constraints = config.design.constraints;
-    // Refine the pole-placement design too, when it is stable on every model of the set.
-    let stable_everywhere = models.iter().all(|g| {
-        crate::closed_loop::LoopKernel::new(g, start, loop_options).is_ok()
-            && start
-                .transfer_function(g.sample_time_s())
-                .and_then(|d| d.series(g))
-                .and_then(|l| l.unity_feedback())
-                .and_then(|t| t.poles())
-                .is_ok_and(|p| p.iter().all(|z| z.norm() < 1.0))
-    });
-    options.start = stable_everywhere.then_some(*start);
+    // Refine the pole-placement design and the warm starts too, those stable on every model.
+    let stable_everywhere = |start: &Controller| {
+        models.iter().all(|g| {
+            crate::closed_loop::LoopKernel::new(g, start, loop_options).is_ok()
+                && start
+                    .transfer_function(g.sample_time_s())
+                    .and_then(|d| d.series(g))
+                    .and_then(|l| l.unity_feedback())
+                    .and_then(|t| t.poles())
+                    .is_ok_and(|p| p.iter().all(|z| z.norm() < 1.0))
+        })
+    };
+    for start in starts {
+        if start.kind() == kind && stable_everywhere(start) && !options.starts.contains(start) {
+            options.starts.push(*start);
+        }
+    }
     Ok(options)
 }
 
