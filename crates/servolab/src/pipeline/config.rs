@@ -1,8 +1,9 @@
 //! The configuration of `servolab run`: every option, with defaults, from TOML.
 //!
 //! Every key is optional; unknown keys are errors (a typo must not be silently ignored).
-//! [`EXAMPLE_CONFIG`] is the commented example that `servolab config init` writes; a test checks
-//! that it parses to the defaults, so the two cannot drift apart.
+//! [`EXAMPLE_CONFIG`] is the commented example that `servolab config init` writes and that the
+//! repository keeps as `servolab.example.toml`; tests check that it parses to the defaults and
+//! that the committed file is the same text, so none of the three can drift apart.
 
 use std::path::{Path, PathBuf};
 
@@ -377,6 +378,18 @@ mod tests {
     fn example_is_the_defaults() {
         let parsed = RunConfig::from_toml_str(EXAMPLE_CONFIG).unwrap();
         assert_eq!(parsed, RunConfig::default());
+    }
+
+    #[test]
+    fn committed_example_is_the_example() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../servolab.example.toml");
+        let committed = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            committed == EXAMPLE_CONFIG,
+            "{} differs from EXAMPLE_CONFIG; regenerate it with \
+             `servolab config init -o servolab.example.toml --force`",
+            path.display()
+        );
     }
 
     #[test]
