@@ -49,7 +49,7 @@ fn figure(panels: Vec<Plot>, caption: &str) -> Result<Block> {
 fn method_name(m: DesignMethod) -> &'static str {
     match m {
         DesignMethod::Analytic => "pole placement",
-        DesignMethod::Tuned => "tuned",
+        DesignMethod::Tuned => "tuning",
     }
 }
 
