@@ -455,29 +455,40 @@ where
     match s.style {
         Style::Points(marker) => {
             let inside: Vec<_> = points.into_iter().filter(|&p| window.contains(p)).collect();
-            let drawn =
-                match marker {
-                    Marker::Dot => {
-                        chart.draw_series(inside.into_iter().map(|p| Circle::new(p, 2, c.filled())))
+            let label = s.label.clone();
+            // Each legend entry shows the marker itself, at the legend's anchor point.
+            let at = |(x, y): (i32, i32)| (x + 9, y);
+            // Draws `Shape::new(point, size, style)` at every point, and the same in the legend.
+            macro_rules! shapes {
+                ($shape:ident, $size:expr, $style:expr) => {{
+                    let drawn = chart
+                        .draw_series(inside.into_iter().map(|p| $shape::new(p, $size, $style)))
+                        .map_err(draw_error)?;
+                    if labelled {
+                        drawn
+                            .label(label)
+                            .legend(move |p| $shape::new(at(p), $size, $style));
                     }
-                    Marker::Circle => chart.draw_series(
-                        inside
-                            .into_iter()
-                            .map(|p| Circle::new(p, 5, c.stroke_width(2))),
-                    ),
-                    Marker::Cross => chart.draw_series(
-                        inside
-                            .into_iter()
-                            .map(|p| Cross::new(p, 5, c.stroke_width(2))),
-                    ),
-                    // A 9-pixel square centred on the point (a zero-size data rectangle would vanish).
-                    Marker::Square => chart.draw_series(inside.into_iter().map(|p| {
-                        EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], c.filled())
-                    })),
+                }};
+            }
+            match marker {
+                Marker::Dot => shapes!(Circle, 2, c.filled()),
+                Marker::Circle => shapes!(Circle, 5, c.stroke_width(2)),
+                Marker::Cross => shapes!(Cross, 5, c.stroke_width(2)),
+                // A 9-pixel square centred on the point (a zero-size data rectangle would vanish).
+                Marker::Square => {
+                    let drawn = chart
+                        .draw_series(inside.into_iter().map(|p| {
+                            EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], c.filled())
+                        }))
+                        .map_err(draw_error)?;
+                    if labelled {
+                        drawn.label(label).legend(move |p| {
+                            let (x, y) = at(p);
+                            Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], c.filled())
+                        });
+                    }
                 }
-                .map_err(draw_error)?;
-            if labelled {
-                drawn.label(s.label.clone()).legend(legend);
             }
         }
         _ => {
