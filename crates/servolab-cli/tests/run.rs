@@ -278,6 +278,7 @@ fn own_data_mode_skips_or_labels_the_rig() {
 }
 
 fn assert_fails_cleanly(args: &[&str], out_dir: &Path, needle: &str) {
+    let existed = out_dir.exists();
     let out = servolab().args(args).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "{args:?}");
     let err = String::from_utf8_lossy(&out.stderr);
@@ -286,6 +287,12 @@ fn assert_fails_cleanly(args: &[&str], out_dir: &Path, needle: &str) {
         "{args:?}: expected '{needle}' in {err}"
     );
     assert!(!err.contains("panicked"), "{err}");
+    // A folder the run created is gone again; one that was there holds no new files.
+    assert!(
+        existed || !out_dir.exists(),
+        "{args:?} left the folder {} behind",
+        out_dir.display()
+    );
     if out_dir.exists() {
         assert!(
             files_under(out_dir).is_empty(),
@@ -303,6 +310,19 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     assert_fails_cleanly(
         &["run", "-o", out_s, "--data", "/no/such/data.mat"],
         &out,
+        "data.mat",
+    );
+    // Nested folders that did not exist are all removed again.
+    let nested = dir.path().join("new").join("deeper");
+    assert_fails_cleanly(
+        &[
+            "run",
+            "-o",
+            nested.to_str().unwrap(),
+            "--data",
+            "/no/such/data.mat",
+        ],
+        &dir.path().join("new"),
         "data.mat",
     );
     let junk = dir.path().join("junk.mat");

@@ -32,10 +32,19 @@ use crate::args::{ConfigCommand, RunArgs};
 pub fn run(args: &RunArgs) -> Result<()> {
     let config = load_config(args)?;
     let out_dir = config.output_dir.clone();
-    prepare_output_dir(&out_dir)?;
+    let created = prepare_output_dir(&out_dir)?;
+    let outcome = run_into(args, &config, &out_dir);
+    if outcome.is_err() {
+        remove_created(&created);
+    }
+    outcome
+}
+
+fn run_into(args: &RunArgs, config: &RunConfig, out_dir: &Path) -> Result<()> {
+    let out_dir = out_dir.to_path_buf();
     let show = !(args.quiet || args.json) && std::io::stderr().is_terminal();
     let progress = Bars::new(show);
-    let result = run_pipeline(&config, &progress).context("the run failed; nothing was written")?;
+    let result = run_pipeline(config, &progress).context("the run failed; nothing was written")?;
     progress.finish();
     let html = servolab_report::render_run(&result).context("cannot render the report")?;
     let mut files = result.outputs()?;
@@ -43,7 +52,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         relative_path: "report.html".into(),
         bytes: html.into_bytes(),
     });
-    refuse_overwriting_inputs(&config, &out_dir, &files)?;
+    refuse_overwriting_inputs(config, &out_dir, &files)?;
     write_outputs(&out_dir, &files)?;
     let mut out = std::io::stdout().lock();
     if args.json {
@@ -99,14 +108,38 @@ fn load_config(args: &RunArgs) -> Result<RunConfig> {
 }
 
 /// Creates the folder and proves it writable before any work, so an unwritable folder fails fast.
-fn prepare_output_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+/// Returns the folders it created, outermost first.
+fn prepare_output_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    let created: Vec<PathBuf> = {
+        let mut missing: Vec<PathBuf> = dir
+            .ancestors()
+            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+            .map(Path::to_path_buf)
+            .collect();
+        missing.reverse();
+        missing
+    };
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        remove_created(&created);
+        return Err(e)
+            .with_context(|| format!("cannot create the output folder {}", dir.display()));
+    }
     let probe = dir.join(format!(".servolab-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("the output folder {} is not writable", dir.display()))?;
+    if let Err(e) = std::fs::write(&probe, b"") {
+        remove_created(&created);
+        return Err(e)
+            .with_context(|| format!("the output folder {} is not writable", dir.display()));
+    }
     let _ = std::fs::remove_file(&probe);
-    Ok(())
+    Ok(created)
+}
+
+/// A failed run leaves no trace: the folders it created go again, innermost first, and only while
+/// empty, so nothing that was there before, and nothing written, can be removed.
+fn remove_created(created: &[PathBuf]) {
+    for dir in created.iter().rev() {
+        let _ = std::fs::remove_dir(dir);
+    }
 }
 
 /// A user's data file must not be one of the outputs.
