@@ -6,6 +6,7 @@
 mod args;
 mod commands;
 mod parse;
+mod progress;
 
 use std::process::ExitCode;
 

@@ -1009,13 +1009,12 @@ fn tradeoff_section(r: &RunResult) -> Result<Section> {
         Axis::log("RMS error (counts)"),
     )
     .titled("RMS against peak command");
-    for (i, d) in r
+    for (i, d, t) in r
         .designs
         .iter()
         .enumerate()
-        .filter(|(_, d)| d.tuning.is_some())
+        .filter_map(|(i, d)| Some((i, d, d.tuning.as_ref()?)))
     {
-        let t = d.tuning.as_ref().expect("filtered");
         plot = plot.with_series(
             Series::line(
                 &format!("{} front", d.kind),

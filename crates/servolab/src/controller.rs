@@ -341,9 +341,13 @@ impl Controller {
     /// result differs from D(z) by the factor (z − 1 + δ)/(z − 1), which is 1 away from ω = 0 to
     /// within δ/|e^{jωT} − 1| and, in a loop around an integrating plant, adds a closed-loop pole
     /// near z = 1 − δ. The tuner uses these as warm starts: the optimum of a form can then never
-    /// be worse than that of a form it contains, up to that δ.
+    /// be worse than that of a form it contains, up to that δ. δ must lie in (0, 1) (`None`
+    /// otherwise: δ = 0 would leave an uncontrollable pole at z = 1).
     pub fn embed_in(&self, kind: ControllerKind, integrator_offset: f64) -> Option<Controller> {
         use ControllerKind as K;
+        if !(integrator_offset > 0.0 && integrator_offset < 1.0) {
+            return None;
+        }
         // The integrator-cancelling zero: z + c with c = −(1 − δ).
         let c = -(1.0 - integrator_offset);
         let k = self.gain();
@@ -568,6 +572,13 @@ mod tests {
                 .embed_in(ControllerKind::Lead, delta)
                 .is_none()
         );
+        for bad in [0.0, -1e-4, 1.0, f64::NAN, f64::INFINITY] {
+            assert!(
+                Controller::Pd { b: -0.9, k: 0.02 }
+                    .embed_in(ControllerKind::Pid, bad)
+                    .is_none()
+            );
+        }
     }
 
     #[test]

@@ -241,7 +241,8 @@ fn residual_tests_separate_right_and_wrong_orders() {
         &val_seg,
         servolab::identify::Role::Validation,
         settings,
-    );
+    )
+    .unwrap();
     let r = v.residuals.unwrap();
     assert!(r.autocorrelation_outside <= 1, "{:?}", r.autocorrelation);
     assert!(
@@ -256,8 +257,33 @@ fn residual_tests_separate_right_and_wrong_orders() {
         &val_seg,
         servolab::identify::Role::Validation,
         settings,
-    );
+    )
+    .unwrap();
     assert!(!v.residuals.unwrap().white);
+}
+
+/// A plant with no ARX form (biproper: a direct term from u(k)) cannot be validated as an ARX or
+/// OE model: an error that says so, not a panic.
+#[test]
+fn validating_a_biproper_plant_is_an_error() {
+    let u: Vec<f64> = (0..50).map(|k| (k % 5) as f64).collect();
+    let y: Vec<f64> = (0..50).map(|k| k as f64).collect();
+    let e = experiment("x", u, y);
+    let seg = Segment::of(&e, None).unwrap();
+    let biproper = TransferFunction::discrete(&[1.0, 0.5], &[1.0, -0.9], T).unwrap();
+    let settings = ValidationSettings {
+        residual_lags: 5,
+        keep_traces: false,
+    };
+    let err = validate(
+        &biproper,
+        Method::Arx,
+        &seg,
+        servolab::identify::Role::Validation,
+        settings,
+    )
+    .unwrap_err();
+    assert!(matches!(err, Error::NotStrictlyProper { .. }), "{err}");
 }
 
 /// Rig-like data (integrator, 2.5 s lag, 7.5 Hz mode, Coulomb friction, integer counts): for

@@ -4,7 +4,6 @@ use std::io::{IsTerminal, Write};
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use servolab::closed_loop::LoopOptions;
 use servolab::controller::{Controller, ControllerKind};
@@ -14,7 +13,7 @@ use servolab::design::evaluate::{DesignEvaluation, evaluate_design};
 use servolab::design::files::{DesignFile, DesignMethod, MFile};
 use servolab::design::targets::PoleTarget;
 use servolab::design::tune::{
-    Constraints, ParameterBox, Progress, Robustness, Sampling, Stage, TuneOptions, TuneResult, tune,
+    Constraints, ParameterBox, Robustness, Sampling, TuneOptions, TuneResult, tune,
 };
 use servolab::lti::{Discrete, TransferFunction};
 use servolab::model_file::ModelFile;
@@ -23,6 +22,7 @@ use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{DesignArgs, RobustnessArg, SamplingArg};
 use crate::commands::simulate::plant_from_args;
+use crate::progress::Bars;
 
 /// The default damping ratio of a design target.
 const DEFAULT_ZETA: f64 = 0.7;
@@ -197,7 +197,7 @@ fn run_tuning(
         options.starts = vec![start_from(path, kind)?];
     }
     let show = !args.json && std::io::stderr().is_terminal();
-    let progress = Bars::new(show);
+    let progress = Bars::new(show, false);
     Ok(tune(&models, reference, loop_options, &options, &progress)?)
 }
 
@@ -231,53 +231,6 @@ fn box_with_bounds(default: ParameterBox, bounds: &[(String, f64, f64)]) -> Resu
         out[i].max = *max;
     }
     Ok(ParameterBox::new(kind, out)?)
-}
-
-/// indicatif bars on stderr, or nothing.
-struct Bars {
-    bar: Option<ProgressBar>,
-}
-
-impl Bars {
-    fn new(show: bool) -> Self {
-        Bars {
-            bar: show.then(|| {
-                let bar = ProgressBar::hidden();
-                bar.set_style(
-                    ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} ({eta})")
-                        .expect("a valid template")
-                        .progress_chars("=> "),
-                );
-                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-                bar
-            }),
-        }
-    }
-}
-
-impl Progress for Bars {
-    fn begin(&self, stage: Stage, total: u64) {
-        if let Some(bar) = &self.bar {
-            bar.reset();
-            bar.set_length(total);
-            bar.set_position(0);
-            bar.set_message(match stage {
-                Stage::Global => "candidates",
-                Stage::Screening => "screening",
-                Stage::Local => "refining",
-            });
-        }
-    }
-    fn advance(&self, steps: u64) {
-        if let Some(bar) = &self.bar {
-            bar.inc(steps);
-        }
-    }
-    fn end(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
-    }
 }
 
 fn print_text(

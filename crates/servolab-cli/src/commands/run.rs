@@ -21,13 +21,12 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
-use servolab::design::tune::{Progress as TuneProgress, Stage};
 use servolab::output::{Overwrite, write_atomic};
 use servolab::pipeline::config::{EXAMPLE_CONFIG, RunConfig};
-use servolab::pipeline::{OutputFile, Progress, RunResult, run_pipeline};
+use servolab::pipeline::{OutputFile, RunResult, run_pipeline};
 
 use crate::args::{ConfigCommand, RunArgs};
+use crate::progress::Bars;
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let config = load_config(args)?;
@@ -43,7 +42,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
 fn run_into(args: &RunArgs, config: &RunConfig, out_dir: &Path) -> Result<()> {
     let out_dir = out_dir.to_path_buf();
     let show = !(args.quiet || args.json) && std::io::stderr().is_terminal();
-    let progress = Bars::new(show);
+    let progress = Bars::new(show, true);
     let result = run_pipeline(config, &progress).context("the run failed; nothing was written")?;
     progress.finish();
     let html = servolab_report::render_run(&result).context("cannot render the report")?;
@@ -240,64 +239,4 @@ fn print_summary(
         dir.join("report.html").display()
     )?;
     Ok(())
-}
-
-/// A stage line and the tuners' bars on stderr, or nothing.
-struct Bars {
-    bar: Option<ProgressBar>,
-}
-
-impl Bars {
-    fn new(show: bool) -> Self {
-        Bars {
-            bar: show.then(|| {
-                let bar = ProgressBar::new_spinner();
-                bar.set_style(
-                    ProgressStyle::with_template("{spinner} {prefix:>36} {wide_msg}")
-                        .expect("a valid template"),
-                );
-                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-                bar
-            }),
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
-    }
-}
-
-impl TuneProgress for Bars {
-    fn begin(&self, stage: Stage, total: u64) {
-        if let Some(bar) = &self.bar {
-            bar.set_length(total);
-            bar.set_position(0);
-            bar.set_style(
-                ProgressStyle::with_template("{prefix:>36} [{bar:30}] {pos}/{len} {msg}")
-                    .expect("a valid template")
-                    .progress_chars("=> "),
-            );
-            bar.set_message(match stage {
-                Stage::Global => "candidates",
-                Stage::Screening => "screening",
-                Stage::Local => "refining",
-            });
-        }
-    }
-    fn advance(&self, steps: u64) {
-        if let Some(bar) = &self.bar {
-            bar.inc(steps);
-        }
-    }
-}
-
-impl Progress for Bars {
-    fn stage(&self, name: &str) {
-        if let Some(bar) = &self.bar {
-            bar.set_prefix(name.to_string());
-            bar.tick();
-        }
-    }
 }

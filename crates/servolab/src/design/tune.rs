@@ -393,6 +393,7 @@ pub fn tune(
         loop_options,
         options,
     };
+    let mut given = Vec::with_capacity(options.starts.len());
     for start in &options.starts {
         if start.kind() != kind {
             return Err(Error::DesignFailed {
@@ -407,6 +408,7 @@ pub fn tune(
                 spectral_radius: s.spectral_radius,
             });
         }
+        given.push((*start, s));
     }
     let p = kind.parameter_names().len();
     let unit = sample_unit_cube(options.sampling, options.candidates.max(1), p, options.seed);
@@ -453,8 +455,8 @@ pub fn tune(
         }
     }
     progress.end();
-    for start in &options.starts {
-        let (c, s) = judge.backed_off(start)?;
+    for (start, score) in given {
+        let (c, s) = judge.backed_off(start, score)?;
         starts.push((c, s, GIVEN_START_STEP));
     }
     // The global stage's best (the first screened start), else the first feasible given start.
@@ -654,10 +656,9 @@ impl Judge<'_> {
     /// A given start as it is when feasible, else the first of its gain backed off by
     /// [`GAIN_BACK_OFF`] that is (a smaller form's optimum sits on a margin or peak constraint,
     /// and its embedding in a larger form misses it by a hair), else as it is.
-    fn backed_off(&self, start: &Controller) -> Result<(Controller, Score)> {
-        let s = self.score(start)?;
+    fn backed_off(&self, start: Controller, s: Score) -> Result<(Controller, Score)> {
         if s.feasible {
-            return Ok((*start, s));
+            return Ok((start, s));
         }
         for factor in GAIN_BACK_OFF {
             let c = start.with_gain(start.gain() * factor);
@@ -666,7 +667,7 @@ impl Judge<'_> {
                 return Ok((c, t));
             }
         }
-        Ok((*start, s))
+        Ok((start, s))
     }
 
     /// COBYLA from `start` in the unit cube of the box; returns the best feasible point seen.

@@ -666,7 +666,7 @@ fn analyze(
     let mut validation: Vec<ExperimentValidation> = segments
         .iter()
         .map(|s| validate(&fit.plant, fit.method, s, Role::Estimation, settings))
-        .collect();
+        .collect::<Result<_>>()?;
     for name in validation_names {
         let segment = Segment::of(set.require(name)?, None)?;
         validation.push(validate(
@@ -675,7 +675,7 @@ fn analyze(
             &segment,
             Role::Validation,
             settings,
-        ));
+        )?);
     }
     let scored_role = match basis {
         ValidationBasis::IndependentExperiments => Role::Validation,
@@ -783,25 +783,26 @@ fn cross_fits(
                     Method::OutputError => refine_output_error(&[seg], &arx, t, &options.oe),
                 }
             });
-            match fit {
-                Ok(fit) => CrossFit {
+            let results = fit.and_then(|fit| {
+                set.experiments()
+                    .iter()
+                    .filter(|other| other.name() != e.name())
+                    .filter_map(|other| Segment::of(other, None).ok())
+                    .map(|seg| {
+                        let v = validate(&fit.plant, fit.method, &seg, Role::Validation, settings)?;
+                        Ok(CrossResult {
+                            experiment: v.experiment,
+                            simulation_fit_pct: v.simulation_fit_pct,
+                            velocity_fit_pct: v.velocity_fit_pct,
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()
+            });
+            match results {
+                Ok(results) => CrossFit {
                     estimation_experiment,
                     label: label.clone(),
-                    results: set
-                        .experiments()
-                        .iter()
-                        .filter(|other| other.name() != e.name())
-                        .filter_map(|other| Segment::of(other, None).ok())
-                        .map(|seg| {
-                            let v =
-                                validate(&fit.plant, fit.method, &seg, Role::Validation, settings);
-                            CrossResult {
-                                experiment: v.experiment,
-                                simulation_fit_pct: v.simulation_fit_pct,
-                                velocity_fit_pct: v.velocity_fit_pct,
-                            }
-                        })
-                        .collect(),
+                    results,
                     failure: None,
                 },
                 Err(err) => CrossFit {

@@ -33,6 +33,7 @@
 
 use serde::Serialize;
 
+use crate::error::Result;
 use crate::identify::structure::{Method, Segment};
 use crate::lti::{Discrete, TransferFunction, synthetic_division};
 
@@ -147,18 +148,16 @@ impl LagForm {
     }
 }
 
-/// The lag form of G(z).
-pub fn lag_form(plant: &TransferFunction<Discrete>) -> LagForm {
-    let (a, b) = plant
-        .to_arx()
-        .expect("identified plants are strictly proper");
-    LagForm { a, b }
+/// The lag form of G(z); a biproper G (no ARX form) is an error.
+pub fn lag_form(plant: &TransferFunction<Discrete>) -> Result<LagForm> {
+    let (a, b) = plant.to_arx()?;
+    Ok(LagForm { a, b })
 }
 
 /// The velocity model (1 − z⁻¹)/T · G(z) with the integrator cancelled, in lag form for Δy
 /// (the 1/T is applied by the caller), and the pole that was cancelled.
-pub fn velocity_model(plant: &TransferFunction<Discrete>) -> (LagForm, Option<f64>) {
-    let form = lag_form(plant);
+pub fn velocity_model(plant: &TransferFunction<Discrete>) -> Result<(LagForm, Option<f64>)> {
+    let form = lag_form(plant)?;
     let poles = plant.poles().unwrap_or_default();
     let integrator = poles
         .iter()
@@ -171,7 +170,7 @@ pub fn velocity_model(plant: &TransferFunction<Discrete>) -> (LagForm, Option<f6
             let rest = synthetic_division(plant.denominator(), p);
             let desc = rest.descending();
             let a = desc[1..].iter().map(|c| -c).collect();
-            (LagForm { a, b: form.b }, Some(p))
+            Ok((LagForm { a, b: form.b }, Some(p)))
         }
         None => {
             let mut b = vec![0.0; form.b.len() + 1];
@@ -179,7 +178,7 @@ pub fn velocity_model(plant: &TransferFunction<Discrete>) -> (LagForm, Option<f6
                 b[j] += bj;
                 b[j + 1] -= bj;
             }
-            (LagForm { a: form.a, b }, None)
+            Ok((LagForm { a: form.a, b }, None))
         }
     }
 }
@@ -331,18 +330,18 @@ pub fn validate(
     segment: &Segment<'_>,
     role: Role,
     settings: ValidationSettings,
-) -> ExperimentValidation {
+) -> Result<ExperimentValidation> {
     let t = plant.sample_time_s();
     let (y, u) = (segment.output_counts, segment.input_v);
     let n = y.len();
-    let form = lag_form(plant);
+    let form = lag_form(plant)?;
     let start = form.start(0).min(n);
     let simulated = simulate(&form, y, u, start);
     let predicted = match method {
         Method::Arx => predict_one_step(&form, y, u, start),
         Method::OutputError => simulated.clone(),
     };
-    let (vform, _) = velocity_model(plant);
+    let (vform, _) = velocity_model(plant)?;
     let dy: Vec<f64> = (0..n)
         .map(|k| if k == 0 { 0.0 } else { y[k] - y[k - 1] })
         .collect();
@@ -353,7 +352,7 @@ pub fn validate(
     let vfrom = vstart.max(1) - 1;
     let residual: Vec<f64> = (start..n).map(|k| y[k] - predicted[k]).collect();
     let step = step_comparison(u, &measured_velocity, &velocity);
-    ExperimentValidation {
+    Ok(ExperimentValidation {
         experiment: segment.experiment.to_string(),
         role,
         first_sample: segment.first_sample,
@@ -372,7 +371,7 @@ pub fn validate(
             predicted_counts: predicted,
             velocity_counts_per_s: velocity,
         }),
-    }
+    })
 }
 
 /// The step in `u`: (sample, size) for a constant non-zero input (a step at 0) or one jump.
@@ -418,7 +417,7 @@ mod tests {
     fn velocity_model_of_an_exact_integrator_is_the_lag() {
         // G = ZOH(G1) = N/((z−1)(z−e)); the velocity model is N/(z (z − e)).
         let g = crate::nominal::g1_zoh(0.04).unwrap();
-        let (v, p) = velocity_model(&g);
+        let (v, p) = velocity_model(&g).unwrap();
         let e = (-0.4f64 * 0.04).exp();
         assert!((p.unwrap() - 1.0).abs() < 1e-12);
         assert_eq!(v.a.len(), 1);
