@@ -340,8 +340,8 @@ impl Controller {
     /// with it by putting a zero at z = 1 − `integrator_offset` next to the pole at z = 1: the
     /// result differs from D(z) by the factor (z − 1 + δ)/(z − 1), which is 1 away from ω = 0 to
     /// within δ/|e^{jωT} − 1| and, in a loop around an integrating plant, adds a closed-loop pole
-    /// near z = 1 − δ. The tuner uses these as warm starts: the optimum of a form can then never
-    /// be worse than that of a form it contains, up to that δ. δ must lie in (0, 1) (`None`
+    /// near z = 1 − δ. The tuner uses these as warm starts, so that a form's optimum is no worse
+    /// than that of a form it contains (up to δ and the tuner's gain back-off). δ must lie in (0, 1) (`None`
     /// otherwise: δ = 0 would leave an uncontrollable pole at z = 1).
     pub fn embed_in(&self, kind: ControllerKind, integrator_offset: f64) -> Option<Controller> {
         use ControllerKind as K;

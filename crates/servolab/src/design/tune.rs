@@ -30,8 +30,9 @@
 //! constraint is first backed off in gain to the first feasible point of
 //! K × {0.9999, 0.999, 0.995, 0.99, 0.98, 0.95}: the warm starts `servolab run` gives, a smaller
 //! form's tuned design written in the larger form ([`Controller::embed_in`]), sit on a margin
-//! constraint that the embedding misses by a hair. With them a form is never worse than a form
-//! it contains, and 2¹⁶ global candidates reach what 2²⁰ did without them.
+//! constraint that the embedding misses by a hair. With them a form is no worse than a form it
+//! contains, up to that back-off (a test bounds it at 2 % of RMS), and 2¹⁶ global candidates
+//! reach what 2²⁰ did without them.
 //!
 //! **Pareto front.** Among the global stage's candidates that meet every constraint except the
 //! peak limit, the designs not beaten on both RMS and peak |v| ([`TuneResult::pareto_front`]).

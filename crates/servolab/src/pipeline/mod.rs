@@ -22,7 +22,7 @@
 //!    forms go smallest first (PD, lead, PID, PIDlead); each tuner refines, besides its global
 //!    stage's best, the form's pole-placement design and the tuned designs of the forms it
 //!    contains ([`Controller::embed_in`], the integrator-cancelling zero at z = 1 − 10⁻⁴), so a
-//!    PIDlead is never worse than the lead inside it.
+//!    PIDlead is no worse than the lead inside it (up to the tuner's gain back-off of a start).
 //! 5. **Lab**: every design on the virtual rig ([`crate::lab`]): the *measured* RMS. Only this
 //!    stage and the data stage see the rig; identification and design see data and models.
 //!
@@ -237,7 +237,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         analytic.push((a, outcome));
     }
     // Tuned forms smallest first, so that each can start from the tuned designs of the forms it
-    // contains (Controller::embed_in): a PIDlead is never worse than the lead it contains.
+    // contains (Controller::embed_in): a PIDlead is no worse than the lead it contains.
     let mut to_tune: Vec<ControllerKind> = config
         .design
         .forms
