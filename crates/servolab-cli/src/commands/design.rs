@@ -21,6 +21,7 @@ use servolab::output::Overwrite;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{DesignArgs, RobustnessArg, SamplingArg};
+use crate::commands::margins::stability_text;
 use crate::commands::simulate::plant_from_args;
 use crate::progress::Bars;
 
@@ -290,16 +291,7 @@ fn print_text(
         )?;
     }
     let m = &e.margins;
-    writeln!(
-        out,
-        "stability   {} (largest pole magnitude {:.6})",
-        if m.closed_loop_stable {
-            "stable"
-        } else {
-            "UNSTABLE"
-        },
-        m.closed_loop_spectral_radius
-    )?;
+    writeln!(out, "stability   {}", stability_text(m))?;
     match m.gain_margin {
         Some(g) => writeln!(
             out,

@@ -23,9 +23,8 @@ use servolab::controller::Controller;
 use servolab::design::files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::rig::RigParameters;
-use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
-use super::lab::{base_rig, describe_variation};
+use super::lab::{describe_variation, rig_reference, varied_rig};
 use crate::args::GradeArgs;
 
 /// One graded file.
@@ -53,31 +52,12 @@ pub fn run(args: &GradeArgs) -> Result<()> {
         bail!("--tolerance must be a finite fraction ≥ 0 (e.g. 0.25 for 25 %)");
     }
     let files = controller_files(&args.dir)?;
-    let (base, source) = base_rig(&args.rig)?;
-    let rig = base
-        .vary(args.rig.vary, args.rig.seed)
-        .context("cannot vary the rig")?;
+    let (rig, source) = varied_rig(&args.rig)?;
     let source = format!("{source}{}", describe_variation(&args.rig));
-    let spec = TrajectorySpec {
-        sample_time_s: rig.timing.sample_time_s,
-        ..TrajectorySpec::seed_reference()
-    };
-    let reference = build_trajectory(&spec).context("cannot build the reference trajectory")?;
-    let options = EvaluationOptions {
-        command_limit_v: args.limit_v,
-        travel_limit_counts: args.travel_limit_counts,
-    };
+    let (reference, options) = rig_reference(&rig, args.limit_v, args.travel_limit_counts)?;
     let grades: Vec<Grade> = files
         .iter()
-        .map(|path| {
-            grade(
-                path,
-                &rig,
-                &reference.position_counts,
-                &options,
-                args.tolerance,
-            )
-        })
+        .map(|path| grade(path, &rig, &reference, &options, args.tolerance))
         .collect::<Result<_>>()?;
     let mut out = std::io::stdout().lock();
     if args.json {

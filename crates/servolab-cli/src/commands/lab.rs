@@ -27,10 +27,7 @@ pub fn run(command: &LabCommand) -> Result<()> {
 }
 
 fn print_rig(args: &RigArgs) -> Result<()> {
-    let (base, source) = base_rig(args)?;
-    let rig = base
-        .vary(args.vary, args.seed)
-        .context("cannot vary the rig")?;
+    let (rig, source) = varied_rig(args)?;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -57,6 +54,33 @@ pub(crate) fn base_rig(args: &RigArgs) -> Result<(RigParameters, String)> {
             .with_context(|| format!("cannot use {} as a rig file", path.display()))?
     };
     Ok((rig, format!("rig from {}", path.display())))
+}
+
+/// [`base_rig`] varied by `--vary` and `--seed`.
+pub(crate) fn varied_rig(args: &RigArgs) -> Result<(RigParameters, String)> {
+    let (base, source) = base_rig(args)?;
+    let rig = base
+        .vary(args.vary, args.seed)
+        .context("cannot vary the rig")?;
+    Ok((rig, source))
+}
+
+/// The brief's reference at the rig's sample time, and the evaluation options of the limits.
+pub(crate) fn rig_reference(
+    rig: &RigParameters,
+    command_limit_v: f64,
+    travel_limit_counts: f64,
+) -> Result<(Vec<f64>, EvaluationOptions)> {
+    let spec = TrajectorySpec {
+        sample_time_s: rig.timing.sample_time_s,
+        ..TrajectorySpec::seed_reference()
+    };
+    let reference = build_trajectory(&spec).context("cannot build the reference trajectory")?;
+    let options = EvaluationOptions {
+        command_limit_v,
+        travel_limit_counts,
+    };
+    Ok((reference.position_counts, options))
 }
 
 pub(crate) fn describe_variation(args: &RigArgs) -> String {
@@ -135,10 +159,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 }
 
 fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
-    let (base, source) = base_rig(&args.rig)?;
-    let rig = base
-        .vary(args.rig.vary, args.rig.seed)
-        .context("cannot vary the rig")?;
+    let (rig, source) = varied_rig(&args.rig)?;
     let (controller, predicted) = match &args.file {
         Some(path) => {
             let file = MFile::read(path)
@@ -147,16 +168,8 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
         }
         None => (controller_from_args(&args.controller)?, None),
     };
-    let spec = TrajectorySpec {
-        sample_time_s: rig.timing.sample_time_s,
-        ..TrajectorySpec::seed_reference()
-    };
-    let reference = build_trajectory(&spec).context("cannot build the reference trajectory")?;
-    let options = EvaluationOptions {
-        command_limit_v: args.limit_v,
-        travel_limit_counts: args.travel_limit_counts,
-    };
-    let lab = evaluate_on_rig(&rig, &controller, &reference.position_counts, &options)
+    let (reference, options) = rig_reference(&rig, args.limit_v, args.travel_limit_counts)?;
+    let lab = evaluate_on_rig(&rig, &controller, &reference, &options)
         .context("cannot evaluate the controller on the rig")?;
     let source = format!("{source}{}", describe_variation(&args.rig));
     let mut out = std::io::stdout().lock();

@@ -3,10 +3,23 @@
 use std::io::Write;
 
 use anyhow::Result;
-use servolab::lti::margins::margins;
+use servolab::lti::margins::{StabilityMargins, margins};
 
 use crate::args::MarginsArgs;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
+
+/// "stable (largest pole magnitude …)" or "UNSTABLE (…)".
+pub(crate) fn stability_text(m: &StabilityMargins) -> String {
+    format!(
+        "{} (largest pole magnitude {:.6})",
+        if m.closed_loop_stable {
+            "stable"
+        } else {
+            "UNSTABLE"
+        },
+        m.closed_loop_spectral_radius
+    )
+}
 
 pub fn run(args: &MarginsArgs) -> Result<()> {
     let plant = plant_from_args(&args.plant)?;
@@ -56,15 +69,6 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
             p.gain_crossover_rad_s, p.phase_margin_deg
         )?;
     }
-    writeln!(
-        out,
-        "closed loop {} (largest pole magnitude {:.6})",
-        if m.closed_loop_stable {
-            "stable"
-        } else {
-            "UNSTABLE"
-        },
-        m.closed_loop_spectral_radius
-    )?;
+    writeln!(out, "closed loop {}", stability_text(&m))?;
     Ok(())
 }
