@@ -380,3 +380,37 @@ fn config_init_writes_the_defaults_and_never_overwrites() {
         .assert()
         .success();
 }
+
+/// A tuner that finds nothing feasible (one global candidate, and a pole-placement start with
+/// too little phase margin) is a finding of the run, not its end: the run succeeds, says so in
+/// its table, and lists the failure in summary.json; the other designs are all there.
+#[test]
+fn an_infeasible_tune_is_reported_not_fatal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = servolab()
+        .args(["run", "--candidates", "1", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    let failures = summary["failures"].as_array().unwrap();
+    assert!(!failures.is_empty(), "{summary}");
+    for f in failures {
+        let kind = f["kind"].as_str().unwrap();
+        assert!(
+            stdout.contains(&format!("no {kind} design by tuning")),
+            "{stdout}"
+        );
+        assert!(f["reason"].as_str().unwrap().contains("constraints"));
+    }
+    // Every form still has its pole-placement design.
+    let designs = summary["designs"].as_array().unwrap();
+    assert!(designs.iter().filter(|d| d["method"] == "analytic").count() == 6);
+}

@@ -21,6 +21,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use servolab::design::files::DesignMethod;
 use servolab::output::{Overwrite, write_atomic};
 use servolab::pipeline::config::{EXAMPLE_CONFIG, RunConfig};
 use servolab::pipeline::{OutputFile, RunResult, run_pipeline};
@@ -230,6 +231,13 @@ fn print_summary(
         out,
         "(* the submitted design of its form; RMS in counts, peak |v| in V)"
     )?;
+    for f in &s.failures {
+        let method = match f.method {
+            DesignMethod::Analytic => "pole placement",
+            DesignMethod::Tuned => "tuning",
+        };
+        writeln!(out, "no {} design by {method}: {}", f.kind, f.reason)?;
+    }
     writeln!(out)?;
     writeln!(
         out,

@@ -669,6 +669,7 @@ impl RunResult {
             model_plant: self.model.plant.clone(),
             lab_rig: self.lab_rig.clone(),
             designs: rows,
+            failures: self.failures.clone(),
         }
     }
 
@@ -703,6 +704,8 @@ pub struct Summary {
     pub lab_rig: Option<LabRig>,
     /// One row per design.
     pub designs: Vec<SummaryRow>,
+    /// The designs that could not be made (a tuner that found nothing feasible), with why.
+    pub failures: Vec<DesignFailure>,
 }
 
 /// One design in the summary.
