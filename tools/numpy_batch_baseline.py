@@ -6,8 +6,8 @@ The same search as the criterion bench `batch_lead_zoh_g1_126/rms_and_peak_one_c
 a in [-0.9, -0.3], b in [-0.98, -0.8], K in [0.002, 0.05], each run around ZOH(G1) over the
 brief's 126-sample reference with the +-4 V clip, keeping the RMS error and the peak |v|.
 Vectorized across candidates (one numpy array op per loop operation, looping over the 126
-samples), in the loop's direct form (plant recurrence, e = r - y, controller recurrence), which
-needs fewer operations than servolab's kernel: the comparison favours numpy.
+samples), in the loop's direct form (plant recurrence, e = r - y, controller recurrence), the
+form servolab's batch kernel runs too.
 
 Prints candidates per second (best of --repeat runs) and the RMS of the first candidates, which
 agree with servolab's to rounding. Run: python3 tools/numpy_batch_baseline.py [--count N]

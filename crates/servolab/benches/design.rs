@@ -1,7 +1,8 @@
 //! Benchmarks of the design stage (issue 6 targets in brackets):
 //! the batch evaluator on leads around ZOH(G1) over the 126-sample reference, with saturation
 //! and RMS (`rms_and_peak`) and with the tuner's figures (`search`, adds chatter), on one core
-//! [≥ 10⁷ candidates/s] and on all cores with rayon [≥ 1.8× one core].
+//! [≥ 10⁷ candidates/s] and on all cores with rayon [≥ 1.8× one core], writing into one output
+//! vector reused from call to call as the tuner does (and once with a fresh vector per call).
 //!
 //! Run with `cargo bench -p servolab --bench design`; `tools/bench_batch_vs_numpy.sh` runs the
 //! one-core case and the numpy baseline (`tools/numpy_batch_baseline.py`) back to back.
@@ -47,24 +48,42 @@ fn batch(c: &mut Criterion) {
     let rows = lead_rows(count);
     let mut group = c.benchmark_group("batch_lead_zoh_g1_126");
     group.throughput(Throughput::Elements(count as u64));
+    // The search's way: one output vector reused from call to call.
+    let mut out = Vec::new();
     for (name, figures) in [
         ("rms_and_peak", Figures::RmsAndPeak),
         ("search", Figures::Search),
     ] {
         group.bench_function(format!("{name}_one_core"), |b| {
-            b.iter(|| batch.evaluate_serial(black_box(&rows), figures).unwrap())
+            b.iter(|| {
+                batch
+                    .evaluate_serial_into(black_box(&rows), figures, &mut out)
+                    .unwrap()
+            })
         });
         group.bench_function(format!("{name}_all_cores"), |b| {
-            b.iter(|| batch.evaluate(black_box(&rows), figures).unwrap())
+            b.iter(|| {
+                batch
+                    .evaluate_into(black_box(&rows), figures, &mut out)
+                    .unwrap()
+            })
         });
     }
+    // A fresh output vector per call (`evaluate_serial`): the same work plus its page faults.
+    group.bench_function("rms_and_peak_one_core_fresh_vector", |b| {
+        b.iter(|| {
+            batch
+                .evaluate_serial(black_box(&rows), Figures::RmsAndPeak)
+                .unwrap()
+        })
+    });
     // The same run with each instruction set the processor has (identical numbers; speed only).
     for &set in available_instruction_sets() {
         let forced = batch.clone().with_instruction_set(set).unwrap();
         group.bench_function(format!("rms_and_peak_one_core_{set:?}"), |b| {
             b.iter(|| {
                 forced
-                    .evaluate_serial(black_box(&rows), Figures::RmsAndPeak)
+                    .evaluate_serial_into(black_box(&rows), Figures::RmsAndPeak, &mut out)
                     .unwrap()
             })
         });

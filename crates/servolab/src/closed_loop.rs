@@ -543,9 +543,9 @@ impl MetricSet for AllMetrics {
 }
 
 /// Arithmetic of one run (`f64`) or of several runs side by side (a lane type of the batch
-/// evaluator). Every operation is the IEEE operation applied lane by lane, and the loop kernel
-/// [`run_fixed`] is written once over this trait, so a lane computes bit for bit what the
-/// single-run kernel computes (Rust never contracts `a * b + c` into a fused multiply-add).
+/// evaluator). Every operation is the IEEE operation applied lane by lane, and the direct-form
+/// kernel [`run_direct`] is written once over this trait, so a lane computes bit for bit what
+/// [`simulate_direct`] computes (Rust never contracts `a * b + c` into a fused multiply-add).
 pub(crate) trait Lane: Copy {
     /// Every lane at `x`.
     fn splat(x: f64) -> Self;
@@ -653,8 +653,8 @@ where
     }
 }
 
-/// The loop kernel of [`LoopKernel`] for plant order `NP` and loop order `NV`, written once for
-/// one run (`L = f64`) and for lanes of runs: (A F) v = (C A) r − (C B) u with the newest terms
+/// The loop kernel of [`LoopKernel`] for plant order `NP` and loop order `NV`, generic over the
+/// lane type like [`run_direct`]: (A F) v = (C A) r − (C B) u with the newest terms
 /// entering each sum last, y from the plant recurrence beside it, the figures `M` accumulated in
 /// sample order. Returns the accumulators and the sample at which `sink` stopped the run.
 #[inline(always)]
@@ -707,7 +707,20 @@ pub(crate) fn run_fixed<L: Lane, M: MetricSet, S: Sink<L>, const NP: usize, cons
 /// The loop exactly as DOMAIN.md words it, sample by sample: y(k) from the plant's difference
 /// equation, e(k) = r(k) − y(k), v(k) from the controller's difference equation on e and its own
 /// unclipped past, u(k) = clip(v(k)). The reference implementation [`LoopKernel`] is tested
-/// against; slower, and the same [`ClosedLoopRun`].
+/// against (they agree to rounding), and the arithmetic the batch evaluator
+/// ([`crate::design::batch`]) reproduces bit for bit: both run one generic kernel.
+///
+/// Each sum runs from the oldest lag to the newest and starts from −0 (the identity of addition):
+///
+/// ```text
+/// y(k) = ((Σᵢ₌ₙ…₂ (bᵢ u(k−i) − aᵢ y(k−i))) − a₁ y(k−1)) + b₁ u(k−1)
+/// v(k) = (Σᵢ₌ₚ…₁ (cᵢ e(k−i) − fᵢ v(k−i))) + c₀ e(k)
+/// ```
+///
+/// with A = 1 + a₁q⁻¹ + … + aₙq⁻ⁿ, B = b₁q⁻¹ + … + bₙq⁻ⁿ the plant and F = 1 + f₁q⁻¹ + …,
+/// C = c₀ + c₁q⁻¹ + … the controller's [`Controller::difference_equation`]. The newest terms, the
+/// ones the previous sample has just produced, enter last, which keeps the dependency chain from
+/// u(k−1) to u(k) short.
 pub fn simulate_direct(kernel: &LoopKernel, reference: &[f64]) -> Result<ClosedLoopRun> {
     if reference.is_empty() {
         return Err(Error::InvalidTrajectory {
@@ -715,43 +728,197 @@ pub fn simulate_direct(kernel: &LoopKernel, reference: &[f64]) -> Result<ClosedL
         });
     }
     Error::check_finite("reference", reference)?;
-    let n = kernel.plant_a.len();
-    let (cb, ca) = (&kernel.controller.b, &kernel.controller.a);
-    let at = |x: &[f64], k: usize, lag: usize| if k >= lag { x[k - lag] } else { 0.0 };
-    let (mut y, mut e, mut v, mut u) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let limit = kernel.options.command_limit_v;
-    let mut diverged_at = None;
-    let mut running = Running::default();
-    for (k, &r) in reference.iter().enumerate() {
-        let yk: f64 = (1..=n)
-            .map(|i| kernel.plant_b[i - 1] * at(&u, k, i) - kernel.plant_a[i - 1] * at(&y, k, i))
-            .sum();
-        let ek = r - yk;
-        y.push(yk);
-        e.push(ek);
-        let vk: f64 = (0..cb.len()).map(|i| cb[i] * at(&e, k, i)).sum::<f64>()
-            - (1..=ca.len())
-                .map(|i| ca[i - 1] * at(&v, k, i))
-                .sum::<f64>();
-        v.push(vk);
-        let uk = clip(vk, limit);
-        u.push(uk);
-        running.add_all(k, ek, vk, uk, at(&u, k, 1), at(&u, k, 2), limit);
-        if !(yk.abs() <= kernel.options.divergence_bound_counts
-            && vk.abs() <= kernel.options.divergence_bound_v)
-        {
-            diverged_at = Some(k);
-            break;
-        }
-    }
-    let samples = LoopSamples {
-        output_counts: y,
-        error_counts: e,
-        unclipped_command_v: v,
-        command_v: u,
+    let n = reference.len();
+    let mut samples = LoopSamples {
+        output_counts: vec![0.0; n],
+        error_counts: vec![0.0; n],
+        unclipped_command_v: vec![0.0; n],
+        command_v: vec![0.0; n],
         ..LoopSamples::default()
     };
+    let slots = samples
+        .output_counts
+        .iter_mut()
+        .zip(samples.error_counts.iter_mut())
+        .zip(samples.unclipped_command_v.iter_mut())
+        .zip(samples.command_v.iter_mut());
+    let mut sink = SampleSink {
+        slots,
+        bound: kernel.options.divergence_bound_counts,
+        bound_v: kernel.options.divergence_bound_v,
+    };
+    let (running, diverged_at) = direct_figures(kernel, reference, &mut sink);
     Ok(kernel.finish(reference, samples, running, diverged_at))
+}
+
+/// The figures of [`simulate_direct`] without storing the signals (the batch evaluator's answer
+/// for a candidate its lanes cannot settle). `reference` must be non-empty and finite.
+pub(crate) fn simulate_direct_figures(
+    kernel: &LoopKernel,
+    reference: &[f64],
+) -> (Outcome, Option<LoopMetrics>) {
+    let mut sink = BoundSink {
+        bound: kernel.options.divergence_bound_counts,
+        bound_v: kernel.options.divergence_bound_v,
+    };
+    match direct_figures(kernel, reference, &mut sink) {
+        (running, None) => (Outcome::Completed, Some(running.metrics(reference.len()))),
+        (_, Some(at_sample)) => (Outcome::Diverged { at_sample }, None),
+    }
+}
+
+/// [`run_direct`] for the kernel's orders, or the same arithmetic with heap state for orders
+/// without a specialization.
+fn direct_figures<S: Sink<f64>>(
+    kernel: &LoopKernel,
+    reference: &[f64],
+    sink: &mut S,
+) -> (Running, Option<usize>) {
+    let (pa, pb) = (&kernel.plant_a, &kernel.plant_b);
+    let (c, f) = (&kernel.controller.b, &kernel.controller.a);
+    let limit = kernel.options.command_limit_v;
+    macro_rules! dispatch {
+        ($(($np:literal, $nv:literal, $nc:literal)),*) => {
+            match (pa.len(), c.len()) {
+                $(($np, $nc) => {
+                    let coefficients = DirectCoefficients::<f64, $np, $nc> {
+                        plant_a: std::array::from_fn(|i| pa[i]),
+                        plant_b: std::array::from_fn(|i| pb[i]),
+                        controller_c: std::array::from_fn(|i| c[i]),
+                        controller_f: std::array::from_fn(|i| if i == 0 { 1.0 } else { f[i - 1] }),
+                    };
+                    run_direct::<f64, AllMetrics, S, $np, $nc>(&coefficients, reference, limit, sink)
+                })*
+                _ => direct_dynamic(kernel, reference, sink),
+            }
+        };
+    }
+    with_fixed_orders!(dispatch)
+}
+
+/// [`run_direct`]'s arithmetic for any orders, with the histories on the heap.
+fn direct_dynamic<S: Sink<f64>>(
+    kernel: &LoopKernel,
+    reference: &[f64],
+    sink: &mut S,
+) -> (Running, Option<usize>) {
+    let (pa, pb) = (&kernel.plant_a, &kernel.plant_b);
+    let (c, f) = (&kernel.controller.b, &kernel.controller.a);
+    let (np, nc) = (pa.len(), c.len());
+    let limit = kernel.options.command_limit_v;
+    // Histories, most recent first: index 0 holds lag 1.
+    let (mut yh, mut uh) = (vec![0.0; np], vec![0.0; np]);
+    let (mut eh, mut vh) = (vec![0.0; nc], vec![0.0; nc]);
+    let (mut u1, mut u2) = (0.0, 0.0);
+    let mut running = Running::default();
+    for (k, &r) in reference.iter().enumerate() {
+        let mut y = -0.0;
+        for i in (1..np).rev() {
+            y += pb[i] * uh[i] - pa[i] * yh[i];
+        }
+        if np > 0 {
+            y = (y - pa[0] * yh[0]) + pb[0] * uh[0];
+        }
+        let e = r - y;
+        let mut v = -0.0;
+        for i in (1..nc).rev() {
+            v += c[i] * eh[i - 1] - f[i - 1] * vh[i - 1];
+        }
+        if nc > 0 {
+            v += c[0] * e;
+        }
+        let u = clip(v, limit);
+        running.add_all(k, e, v, u, u1, u2, limit);
+        if sink.record(k, y, e, v, u) {
+            return (running, Some(k));
+        }
+        (u2, u1) = (u1, u);
+        shift_in(&mut yh, y);
+        shift_in(&mut uh, u);
+        shift_in(&mut eh, e);
+        shift_in(&mut vh, v);
+    }
+    (running, None)
+}
+
+/// The plant and controller coefficients of [`run_direct`] (plant order `NP`, controller
+/// numerator length `NC`, its denominator of the same length).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DirectCoefficients<L, const NP: usize, const NC: usize> {
+    /// a₁ … aₙ (the same on every lane: kept once, which frees vector registers).
+    pub(crate) plant_a: [f64; NP],
+    /// b₁ … bₙ.
+    pub(crate) plant_b: [f64; NP],
+    /// c₀ … cₚ.
+    pub(crate) controller_c: [L; NC],
+    /// 1, f₁ … fₚ (the leading 1 is not used).
+    pub(crate) controller_f: [L; NC],
+}
+
+/// The loop as [`simulate_direct`] states it, written once for one run (`L = f64`) and for lanes
+/// of runs (the batch evaluator): the figures `M` accumulated in sample order. Returns the
+/// accumulators and the sample at which `sink` stopped the run.
+#[inline(always)]
+pub(crate) fn run_direct<L: Lane, M: MetricSet, S: Sink<L>, const NP: usize, const NC: usize>(
+    c: &DirectCoefficients<L, NP, NC>,
+    reference: &[f64],
+    limit: f64,
+    sink: &mut S,
+) -> (Accumulators<L>, Option<usize>) {
+    let (zero, start) = (L::splat(0.0), L::splat(-0.0));
+    // Histories, most recent first: index 0 holds lag 1 (the controller's have NC − 1 used).
+    let (mut yh, mut uh) = ([zero; NP], [zero; NP]);
+    let (mut eh, mut vh) = ([zero; NC], [zero; NC]);
+    let (mut u1, mut u2) = (zero, zero);
+    let mut running = Accumulators::<L>::splat(0.0);
+    for (k, &r) in reference.iter().enumerate() {
+        let r = L::splat(r);
+        let mut y = start;
+        for i in (1..NP).rev() {
+            let (a, b) = (L::splat(c.plant_a[i]), L::splat(c.plant_b[i]));
+            y = y.add(b.mul(uh[i]).sub(a.mul(yh[i])));
+        }
+        if NP > 0 {
+            let (a, b) = (L::splat(c.plant_a[0]), L::splat(c.plant_b[0]));
+            y = y.sub(a.mul(yh[0])).add(b.mul(uh[0]));
+        }
+        let e = r.sub(y);
+        let mut v = start;
+        for i in (1..NC).rev() {
+            v = v.add(
+                c.controller_c[i]
+                    .mul(eh[i - 1])
+                    .sub(c.controller_f[i].mul(vh[i - 1])),
+            );
+        }
+        if NC > 0 {
+            v = v.add(c.controller_c[0].mul(e));
+        }
+        let u = v.clip(limit);
+        running.add::<M>(k, e, v, u, u1, u2, limit);
+        if sink.record(k, y, e, v, u) {
+            return (running, Some(k));
+        }
+        (u2, u1) = (u1, u);
+        shift_in(&mut yh, y);
+        shift_in(&mut uh, u);
+        shift_in(&mut eh, e);
+        shift_in(&mut vh, v);
+    }
+    (running, None)
+}
+
+/// The single-run sink that stores nothing and stops at the divergence bound.
+struct BoundSink {
+    bound: f64,
+    bound_v: f64,
+}
+
+impl Sink<f64> for BoundSink {
+    #[inline(always)]
+    fn record(&mut self, _k: usize, y: f64, _e: f64, v: f64, _u: f64) -> bool {
+        !(y.abs() <= self.bound && v.abs() <= self.bound_v)
+    }
 }
 
 /// (C A) r at sample k: Σᵢ nᵢ r(k − i), summed from the oldest lag to the newest, r < 0 being 0;

@@ -5,33 +5,46 @@
 //! figures. It is the engine of the tuner's global stage (10⁶ candidates and more).
 //!
 //! **Identical to the single-run simulator, by construction.** The candidates are laid out as a
-//! structure of arrays, `W` candidates per lane group, and pushed through the *same* generic
-//! kernel as [`crate::closed_loop::LoopKernel`] (`closed_loop::run_fixed`, written once over a
-//! lane type): the loop polynomials are built by the same generic convolution, the controller's
-//! difference equation by the same expressions as [`Controller::difference_equation`] (a test
-//! checks them bit for bit), and every lane operation is the IEEE operation of the scalar code
-//! (no fused multiply-add: Rust never contracts). So each lane's figures are bit for bit those of
-//! `simulate_closed_loop` (a test checks every figure with `==`).
+//! structure of arrays, `LANES` candidates per lane group, and pushed through the *same* generic
+//! kernel as the single-run direct simulator [`crate::closed_loop::simulate_direct`]
+//! (`closed_loop::run_direct`, written once over a lane type: the plant's and the controller's
+//! difference equations, DOMAIN.md's loop word for word). The controller's coefficients come from
+//! the same expressions as [`Controller::difference_equation`] (a test checks them bit for bit),
+//! and every lane operation is the IEEE operation of the scalar code (no fused multiply-add: Rust
+//! never contracts). So each lane's figures are bit for bit those of `simulate_direct` (a test
+//! checks every figure with `==`). [`LoopKernel`], the single-run simulator behind
+//! `simulate_closed_loop`, sums the same loop in another order (its loop form has the shorter
+//! dependency chain one run needs; the direct form has the fewer operations many runs side by
+//! side need), so it agrees to rounding: to 1e-9 relative on stable loops that do not saturate
+//! (the same test). A saturating loop around an unstable controller can be chaotic, and there two
+//! summation orders may part ways; the tuner only screens with this evaluator and scores its
+//! finalists with `LoopKernel` and the stability margins.
 //!
 //! The single-run kernel stops at the first sample where |y| leaves the divergence bound or v is
 //! not finite. The lanes cannot stop one by one, so the batch kernel runs all samples and keeps
-//! a guard Σ (v − v), which is 0 while every v is finite and NaN from the first non-finite v on.
-//! A lane whose guard is not 0, or whose Σe² is not below ((bound − max|r|)/2)², *may* have been
-//! stopped by the single-run kernel (if no sample had |e| ≥ (bound − max|r|)/2 then every
-//! |y| ≤ |r| + |e| < bound); such a lane is re-run by `LoopKernel` itself, so its outcome (and
-//! the sample where it diverged) is the single-run answer. Stable candidates never take that path.
+//! the last v. A v that is not finite before the last sample makes u, hence the next y and e,
+//! NaN (NaN is kept by the clip) or is ±∞ (then peak |v| is ∞). A lane whose last v is not
+//! finite, whose peak |v| passes the bound, or whose Σe² is not below ((bound − max|r|)/2)²,
+//! *may* have been stopped by the single-run kernel (if no sample had |e| ≥ (bound − max|r|)/2
+//! then every |y| ≤ |r| + |e| < bound); such a lane is re-run alone by the direct simulator, so
+//! its outcome (and the sample where it diverged) is the single-run answer. Stable candidates
+//! never take that path.
 //!
-//! **Speed.** Plant order `NP` and loop order `NV` are compile-time constants (the same
-//! specializations as `LoopKernel`); other orders fall back to `LoopKernel` per candidate. The
-//! kernel is plain Rust over `[f64; W]` arrays, which LLVM vectorizes for whatever instruction set
-//! the enclosing function is compiled for. The build itself is portable x86-64 (SSE2); on x86-64
-//! the evaluator picks at run time, once, the widest of AVX-512F, AVX2 or the SSE2 baseline that
-//! the processor has (*runtime CPU-feature dispatch*, `is_x86_feature_detected!`): the same source
-//! is compiled three times with `#[target_feature]`, and the one `unsafe` call into the chosen
-//! copy is justified in `run_dispatched`. Wider vectors change how many lanes one instruction does,
-//! never what a lane computes, so all three give identical numbers (a test runs every one the
-//! processor has; [`BatchEvaluator::with_instruction_set`] picks one). [`BatchEvaluator::evaluate`]
-//! spreads lane groups over cores with `rayon`; [`BatchEvaluator::evaluate_serial`] stays on one.
+//! **Speed.** The plant order and the controller's length are compile-time constants (plant
+//! orders 1 to 4, controllers of order 0 to 2); other orders fall back to the single run per
+//! candidate. Per sample and candidate the lead on a second-order plant costs 19 vector
+//! operations (the loop form would cost 34); the plant's coefficients are broadcast from scalars
+//! so the lane states stay in registers. The kernel is plain Rust over `[f64; LANES]` arrays,
+//! which LLVM vectorizes for whatever instruction set the enclosing function is compiled for.
+//! The build itself is portable x86-64 (SSE2); on x86-64 the evaluator picks at run time, once,
+//! the widest of AVX-512F, AVX2 or the SSE2 baseline that the processor has (*runtime CPU-feature
+//! dispatch*, `is_x86_feature_detected!`): the same source is compiled three times with
+//! `#[target_feature]`, and the one `unsafe` call into the chosen copy is justified in
+//! `run_dispatched`. Wider vectors change how many lanes one instruction does, never what a lane
+//! computes, so all three give identical numbers (a test runs every one the processor has;
+//! [`BatchEvaluator::with_instruction_set`] picks one). [`BatchEvaluator::evaluate`] spreads lane
+//! groups over cores with `rayon`; [`BatchEvaluator::evaluate_serial`] stays on one; the `_into`
+//! variants reuse the caller's output vector.
 //!
 //! ```
 //! use servolab::closed_loop::LoopOptions;
@@ -51,17 +64,18 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::closed_loop::{
-    Accumulators, AllMetrics, FixedCoefficients, Lane, LoopKernel, LoopMetrics, LoopOptions,
-    MetricSet, Outcome, Sink, chatter_from_sum, loop_polynomials_into, max, plant_lag_polynomials,
-    run_fixed, with_fixed_orders,
+    Accumulators, AllMetrics, DirectCoefficients, Lane, LoopKernel, LoopMetrics, LoopOptions,
+    MetricSet, Outcome, Sink, chatter_from_sum, max, plant_lag_polynomials, run_direct,
+    simulate_direct_figures, with_fixed_orders,
 };
 use crate::controller::{Controller, ControllerKind};
 use crate::error::{Error, Result};
 use crate::lti::{Discrete, TransferFunction};
 
-/// Candidates per lane group: 16 doubles are two AVX-512 registers (four AVX2, eight SSE2), so
-/// each sample has independent chains to overlap (measured best of 8, 16 and 32).
-pub const LANES: usize = 8;
+/// Candidates per lane group: 24 doubles are three AVX-512 registers (six AVX2, twelve SSE2),
+/// three independent dependency chains per sample, enough to hide the latency of one sample's
+/// chain (about 28 cycles) without spilling the lane states (measured best of 16, 24, 32, 40).
+pub const LANES: usize = 24;
 
 /// Which figures a batch run keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -97,11 +111,9 @@ impl CandidateScore {
 pub struct BatchEvaluator {
     kind: ControllerKind,
     plant: TransferFunction<Discrete>,
-    a_q: Vec<f64>,
-    b_q: Vec<f64>,
-    /// A and B on every lane.
-    a_lanes: Vec<Lanes>,
-    b_lanes: Vec<Lanes>,
+    /// The plant's a₁ … aₙ and b₁ … bₙ.
+    plant_a: Vec<f64>,
+    plant_b: Vec<f64>,
     reference: Vec<f64>,
     options: LoopOptions,
     /// Σe² at or above this may mean a divergence (module doc).
@@ -135,10 +147,8 @@ impl BatchEvaluator {
         Ok(BatchEvaluator {
             kind,
             plant: plant.clone(),
-            a_lanes: a_q.iter().map(|&c| Lanes::splat(c)).collect(),
-            b_lanes: b_q.iter().map(|&c| Lanes::splat(c)).collect(),
-            a_q,
-            b_q,
+            plant_a: a_q[1..].to_vec(),
+            plant_b: b_q[1..].to_vec(),
             reference: reference.to_vec(),
             options: *options,
             suspect_sum_sq: if margin > 0.0 { margin * margin } else { 0.0 },
@@ -178,13 +188,27 @@ impl BatchEvaluator {
     /// Evaluates the candidates in `parameters` (row-major: one row of
     /// `kind.parameter_names().len()` values per candidate) on all cores (`rayon`).
     pub fn evaluate(&self, parameters: &[f64], figures: Figures) -> Result<Vec<CandidateScore>> {
+        let mut out = Vec::new();
+        self.evaluate_into(parameters, figures, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`BatchEvaluator::evaluate`], into `out` (resized to one score per candidate; its
+    /// memory is reused, which spares a large search the page faults of a fresh vector per
+    /// call). Lane groups are taken in order, so the scores are those of a serial run.
+    pub fn evaluate_into(
+        &self,
+        parameters: &[f64],
+        figures: Figures,
+        out: &mut Vec<CandidateScore>,
+    ) -> Result<()> {
         let p = self.check_rows(parameters)?;
-        let rows_per_task = LANES * 64;
-        let mut out = vec![EMPTY_SCORE; parameters.len() / p];
+        resize_for(out, parameters.len() / p);
+        let rows_per_task = LANES * 32;
         out.par_chunks_mut(rows_per_task)
             .zip(parameters.par_chunks(rows_per_task * p))
             .for_each(|(scores, rows)| self.evaluate_rows(rows, figures, scores));
-        Ok(out)
+        Ok(())
     }
 
     /// As [`BatchEvaluator::evaluate`], on the calling thread only.
@@ -193,10 +217,22 @@ impl BatchEvaluator {
         parameters: &[f64],
         figures: Figures,
     ) -> Result<Vec<CandidateScore>> {
-        let p = self.check_rows(parameters)?;
-        let mut out = vec![EMPTY_SCORE; parameters.len() / p];
-        self.evaluate_rows(parameters, figures, &mut out);
+        let mut out = Vec::new();
+        self.evaluate_serial_into(parameters, figures, &mut out)?;
         Ok(out)
+    }
+
+    /// As [`BatchEvaluator::evaluate_into`], on the calling thread only.
+    pub fn evaluate_serial_into(
+        &self,
+        parameters: &[f64],
+        figures: Figures,
+        out: &mut Vec<CandidateScore>,
+    ) -> Result<()> {
+        let p = self.check_rows(parameters)?;
+        resize_for(out, parameters.len() / p);
+        self.evaluate_rows(parameters, figures, out);
+        Ok(())
     }
 
     fn check_rows(&self, parameters: &[f64]) -> Result<usize> {
@@ -235,69 +271,54 @@ impl BatchEvaluator {
             *lane = Lanes(std::array::from_fn(|i| rows[(i.min(count - 1)) * p + j]));
         }
         let (f_q, c_q, len) = controller_lag_polynomials(self.kind, &params[..p]);
-        let np = self.a_q.len() - 1;
-        let lags = np + len - 1;
-        let set = self.instruction_set;
-        let result = if lags < MAX_LAGS {
-            let zero = Lanes::splat(0.0);
-            let (mut m, mut n, mut w) = ([zero; MAX_LAGS], [zero; MAX_LAGS], [zero; MAX_LAGS]);
-            loop_polynomials_into(
-                &self.a_lanes,
-                &self.b_lanes,
-                &f_q[..len],
-                &c_q[..len],
-                [&mut m[..=lags], &mut n[..=lags], &mut w[..=lags]],
-            );
-            let polys = GroupPolynomials {
-                len,
-                m: &m[1..=lags],
-                n: &n[..=lags],
-                w: &w[1..=lags],
-            };
-            run_group::<M>(
-                set,
-                np,
-                (&self.a_q, &self.b_q),
-                &polys,
-                &self.reference,
-                self.options.command_limit_v,
-            )
-        } else {
-            None
-        };
+        let result = run_group::<M>(
+            self.instruction_set,
+            (&self.plant_a, &self.plant_b),
+            (&f_q, &c_q, len),
+            &self.reference,
+            self.options.command_limit_v,
+        );
         let n = self.reference.len();
         for (i, score) in out.iter_mut().enumerate().take(count) {
-            let lane = result.as_ref().and_then(|(acc, guard)| {
-                let clean = guard.0[i].is_finite()
+            let clean = result.as_ref().is_some_and(|(acc, last_v)| {
+                last_v.0[i].is_finite()
                     && acc.max_abs_v.0[i] <= self.options.divergence_bound_v
-                    && acc.sum_sq_error.0[i] < self.suspect_sum_sq;
-                clean.then(|| lane_metrics(acc, i, n))
+                    && acc.sum_sq_error.0[i] < self.suspect_sum_sq
             });
-            *score = match lane {
-                Some(metrics) => CandidateScore {
-                    outcome: Outcome::Completed,
-                    metrics: Some(metrics),
-                },
-                None => self.single_run(&rows[i * p..(i + 1) * p]),
-            };
+            match (&result, clean) {
+                // Written field by field in place: a whole new score staged on the stack and
+                // copied costs a store-forwarding stall per candidate.
+                (Some((acc, _)), true) => {
+                    score.outcome = Outcome::Completed;
+                    score.metrics = Some(lane_metrics(acc, i, n));
+                }
+                _ => *score = self.single_run(&rows[i * p..(i + 1) * p]),
+            }
         }
     }
 
-    /// The single-run answer for one candidate (used for suspects and unspecialized orders).
+    /// The single-run answer of [`crate::closed_loop::simulate_direct`] for one candidate (used
+    /// for suspects and unspecialized orders).
     fn single_run(&self, row: &[f64]) -> CandidateScore {
         let names = self.kind.parameter_names();
         let params: Vec<(&str, f64)> = names.iter().copied().zip(row.iter().copied()).collect();
         let run = Controller::from_parameters(self.kind, &params)
             .and_then(|c| LoopKernel::new(&self.plant, &c, &self.options))
-            .and_then(|k| k.run(&self.reference));
+            .map(|k| simulate_direct_figures(&k, &self.reference));
         match run {
-            Ok(run) => CandidateScore {
-                outcome: run.outcome,
-                metrics: run.metrics,
-            },
+            Ok((outcome, metrics)) => CandidateScore { outcome, metrics },
             // Inputs were validated in `new` and `check_rows`; nothing else can fail.
             Err(_) => EMPTY_SCORE,
         }
+    }
+}
+
+/// Makes `out` hold `count` scores. Every one is overwritten by the run, so a vector that already
+/// has that length is left as it is.
+fn resize_for(out: &mut Vec<CandidateScore>, count: usize) {
+    if out.len() != count {
+        out.clear();
+        out.resize(count, EMPTY_SCORE);
     }
 }
 
@@ -336,9 +357,6 @@ impl MetricSet for SearchMetrics {
     const CHATTER: bool = true;
 }
 
-/// Room for the loop polynomials of the specialized orders (lags ≤ 6).
-const MAX_LAGS: usize = 8;
-
 /// F = [1, a1, …] and C = [b0, b1, …] of the controller's difference equation, lane by lane,
 /// with exactly the expressions of [`Controller::difference_equation`] (a test compares them bit
 /// for bit): the monic D(z)/K, its numerator scaled by K and delayed to the denominator's degree.
@@ -371,15 +389,6 @@ fn controller_lag_polynomials<L: Lane>(kind: ControllerKind, p: &[L]) -> ([L; 3]
         c_q[i + delay] = k.mul(*c);
     }
     (den, c_q, den_len)
-}
-
-/// The loop polynomials of one lane group: C A, and A F and C B without their leading terms,
-/// with the controller's numerator length (which picks the specialization with the order).
-struct GroupPolynomials<'a> {
-    len: usize,
-    m: &'a [Lanes],
-    n: &'a [Lanes],
-    w: &'a [Lanes],
 }
 
 /// `LANES` runs side by side.
@@ -467,22 +476,26 @@ impl Sink<Lanes> for LastSink {
 
 type GroupResult = Option<(Accumulators<Lanes>, Lanes)>;
 
-/// Runs one lane group through the specialized kernel for (plant order, loop order); `None`
-/// for orders without a specialization (the caller then uses `LoopKernel`).
+/// Runs one lane group through the specialized kernel for (plant order, controller length);
+/// `None` for orders without a specialization (the caller then runs each candidate alone).
 fn run_group<M: MetricSet>(
     set: InstructionSet,
-    np: usize,
-    (a_q, b_q): (&[f64], &[f64]),
-    polys: &GroupPolynomials<'_>,
+    (plant_a, plant_b): (&[f64], &[f64]),
+    (f_q, c_q, len): (&[Lanes], &[Lanes], usize),
     reference: &[f64],
     limit: f64,
 ) -> GroupResult {
     macro_rules! dispatch {
         ($(($np:literal, $nv:literal, $nc:literal)),*) => {
-            match (np, polys.m.len(), polys.len) {
-                $(($np, $nv, $nc) => {
-                    let c = fixed::<$np, $nv>(a_q, b_q, polys);
-                    Some(run_dispatched::<M, $np, $nv>(set, &c, reference, limit))
+            match (plant_a.len(), len) {
+                $(($np, $nc) => {
+                    let c = DirectCoefficients::<Lanes, $np, $nc> {
+                        plant_a: std::array::from_fn(|i| plant_a[i]),
+                        plant_b: std::array::from_fn(|i| plant_b[i]),
+                        controller_c: std::array::from_fn(|i| c_q[i]),
+                        controller_f: std::array::from_fn(|i| f_q[i]),
+                    };
+                    Some(run_dispatched::<M, $np, $nc>(set, &c, reference, limit))
                 })*
                 _ => None,
             }
@@ -491,54 +504,38 @@ fn run_group<M: MetricSet>(
     with_fixed_orders!(dispatch)
 }
 
-#[inline(always)]
-fn fixed<const NP: usize, const NV: usize>(
-    a_q: &[f64],
-    b_q: &[f64],
-    polys: &GroupPolynomials<'_>,
-) -> FixedCoefficients<Lanes, NP, NV> {
-    FixedCoefficients {
-        plant_a: std::array::from_fn(|i| Lanes::splat(a_q[i + 1])),
-        plant_b: std::array::from_fn(|i| Lanes::splat(b_q[i + 1])),
-        loop_m: std::array::from_fn(|i| polys.m[i]),
-        loop_n_lagged: std::array::from_fn(|i| polys.n[i + 1]),
-        loop_n0: polys.n[0],
-        loop_w: std::array::from_fn(|i| polys.w[i]),
-    }
-}
-
 /// The kernel body shared by every instruction set.
 #[inline(always)]
-fn run_portable<M: MetricSet, const NP: usize, const NV: usize>(
-    c: &FixedCoefficients<Lanes, NP, NV>,
+fn run_portable<M: MetricSet, const NP: usize, const NC: usize>(
+    c: &DirectCoefficients<Lanes, NP, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
     let mut sink = LastSink {
         last_v: Lanes::splat(0.0),
     };
-    let (acc, _) = run_fixed::<Lanes, M, _, NP, NV>(c, reference, limit, &mut sink);
+    let (acc, _) = run_direct::<Lanes, M, _, NP, NC>(c, reference, limit, &mut sink);
     (acc, sink.last_v)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn run_avx512<M: MetricSet, const NP: usize, const NV: usize>(
-    c: &FixedCoefficients<Lanes, NP, NV>,
+fn run_avx512<M: MetricSet, const NP: usize, const NC: usize>(
+    c: &DirectCoefficients<Lanes, NP, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
-    run_portable::<M, NP, NV>(c, reference, limit)
+    run_portable::<M, NP, NC>(c, reference, limit)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_avx2<M: MetricSet, const NP: usize, const NV: usize>(
-    c: &FixedCoefficients<Lanes, NP, NV>,
+fn run_avx2<M: MetricSet, const NP: usize, const NC: usize>(
+    c: &DirectCoefficients<Lanes, NP, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
-    run_portable::<M, NP, NV>(c, reference, limit)
+    run_portable::<M, NP, NC>(c, reference, limit)
 }
 
 /// The instruction sets the batch kernel can be run with.
@@ -580,9 +577,9 @@ pub fn instruction_set() -> InstructionSet {
 
 /// Calls the copy of the kernel compiled for the detected instruction set.
 #[allow(unsafe_code)]
-fn run_dispatched<M: MetricSet, const NP: usize, const NV: usize>(
+fn run_dispatched<M: MetricSet, const NP: usize, const NC: usize>(
     set: InstructionSet,
-    c: &FixedCoefficients<Lanes, NP, NV>,
+    c: &DirectCoefficients<Lanes, NP, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
@@ -592,11 +589,11 @@ fn run_dispatched<M: MetricSet, const NP: usize, const NV: usize>(
         // sound exactly when the processor has AVX-512F. `set` is AVX-512 only if
         // `available_instruction_sets` found it with `is_x86_feature_detected!("avx512f")`
         // (`instruction_set` and `with_instruction_set` both go through it).
-        InstructionSet::Avx512 => unsafe { run_avx512::<M, NP, NV>(c, reference, limit) },
+        InstructionSet::Avx512 => unsafe { run_avx512::<M, NP, NC>(c, reference, limit) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, with AVX2 detected by `is_x86_feature_detected!("avx2")`.
-        InstructionSet::Avx2 => unsafe { run_avx2::<M, NP, NV>(c, reference, limit) },
-        _ => run_portable::<M, NP, NV>(c, reference, limit),
+        InstructionSet::Avx2 => unsafe { run_avx2::<M, NP, NC>(c, reference, limit) },
+        _ => run_portable::<M, NP, NC>(c, reference, limit),
     }
 }
 
@@ -634,9 +631,11 @@ mod tests {
         assert!(clip_select(f64::NAN, limit).is_nan() && clip(f64::NAN, limit).is_nan());
     }
 
-    /// Every figure of every candidate equals the single-run simulator's, bit for bit, for all
-    /// six forms on a second- and a third-order plant, stable and unstable candidates alike,
-    /// including a short last lane group and an order without a specialization.
+    /// Every figure of every candidate equals the single-run direct simulator's
+    /// (`simulate_direct`), bit for bit, for all six forms on a second- and a third-order plant,
+    /// stable and unstable candidates alike, including a short last lane group and an order
+    /// without a specialization. The stable, unsaturated ones also agree with the loop-form
+    /// `simulate_closed_loop` to rounding.
     #[test]
     fn batch_equals_single_runs() {
         use rand_chacha::ChaCha8Rng;
@@ -654,7 +653,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(6);
         let mut uniform =
             |lo: f64, hi: f64| lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let mut diverged = 0;
+        let (mut diverged, mut compared) = (0, 0);
         let wide_open = LoopOptions {
             command_limit_v: 1e300,
             divergence_bound_counts: 1e6,
@@ -700,12 +699,32 @@ mod tests {
                         .zip(rows[i * p..(i + 1) * p].iter().copied())
                         .collect();
                     let c = Controller::from_parameters(kind, &params).unwrap();
-                    let run =
-                        crate::closed_loop::simulate_closed_loop(plant, &c, &reference, &options)
-                            .unwrap();
+                    let kernel = LoopKernel::new(plant, &c, &options).unwrap();
+                    let run = crate::closed_loop::simulate_direct(&kernel, &reference).unwrap();
                     assert_eq!(score.outcome, run.outcome, "{c}");
                     assert_eq!(score.metrics, run.metrics, "{c}");
                     diverged += usize::from(run.metrics.is_none());
+                    // The loop form: the same loop summed in another order (rounding only,
+                    // where the loop is well posed: stable and never saturating).
+                    let fast = kernel.run(&reference).unwrap();
+                    if let (Some(a), Some(b)) = (fast.metrics, run.metrics) {
+                        let stable = c
+                            .transfer_function(0.04)
+                            .and_then(|d| d.series(plant))
+                            .and_then(|l| l.unity_feedback())
+                            .and_then(|t| t.poles())
+                            .is_ok_and(|p| p.iter().all(|z| z.norm() < 0.99));
+                        if stable && b.saturated_fraction == 0.0 {
+                            let tol = 1e-9 * b.rms_error_counts.max(1.0);
+                            assert!(
+                                (a.rms_error_counts - b.rms_error_counts).abs() <= tol,
+                                "{c}: {} vs {}",
+                                a.rms_error_counts,
+                                b.rms_error_counts
+                            );
+                            compared += 1;
+                        }
+                    }
                 }
                 // The cheaper figure sets keep the same values of what they keep.
                 let search = batch.evaluate_serial(&rows, Figures::Search).unwrap();
@@ -722,6 +741,10 @@ mod tests {
         assert!(
             diverged > 10,
             "the test must exercise diverging candidates ({diverged})"
+        );
+        assert!(
+            compared > 10,
+            "the test must compare stable candidates with the loop form ({compared})"
         );
     }
 
