@@ -55,6 +55,7 @@ pub mod nominal;
 pub mod output;
 pub mod pipeline;
 pub mod poly;
+mod simd;
 pub mod trajectory;
 
 pub use error::{Error, Result};

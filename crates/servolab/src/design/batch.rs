@@ -71,6 +71,7 @@ use crate::closed_loop::{
 use crate::controller::{Controller, ControllerKind};
 use crate::error::{Error, Result};
 use crate::lti::{Discrete, TransferFunction};
+pub use crate::simd::{InstructionSet, available_instruction_sets, instruction_set};
 
 /// Candidates per lane group: 24 doubles are three AVX-512 registers (six AVX2, twelve SSE2),
 /// three independent dependency chains per sample, enough to hide the latency of one sample's
@@ -536,43 +537,6 @@ fn run_avx2<M: MetricSet, const NP: usize, const NC: usize>(
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
     run_portable::<M, NP, NC>(c, reference, limit)
-}
-
-/// The instruction sets the batch kernel can be run with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum InstructionSet {
-    /// 512-bit vectors (AVX-512F).
-    Avx512,
-    /// 256-bit vectors (AVX2).
-    Avx2,
-    /// The portable build's own instructions (SSE2 on x86-64).
-    Portable,
-}
-
-/// The instruction sets this processor can run the batch kernel with, widest first (detected
-/// once).
-pub fn available_instruction_sets() -> &'static [InstructionSet] {
-    static DETECTED: std::sync::OnceLock<Vec<InstructionSet>> = std::sync::OnceLock::new();
-    DETECTED.get_or_init(|| {
-        let mut sets = Vec::new();
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                sets.push(InstructionSet::Avx512);
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                sets.push(InstructionSet::Avx2);
-            }
-        }
-        sets.push(InstructionSet::Portable);
-        sets
-    })
-}
-
-/// The instruction set the batch kernel uses on this processor: the widest available.
-pub fn instruction_set() -> InstructionSet {
-    available_instruction_sets()[0]
 }
 
 /// Calls the copy of the kernel compiled for the detected instruction set.

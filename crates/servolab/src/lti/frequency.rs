@@ -23,12 +23,12 @@
 //! assert!((r.phase_deg[0] + 90.0).abs() < 1e-12);
 //! ```
 
+use crate::error::{Error, Result};
+use crate::lti::lane_math;
+use crate::lti::{TimeBase, TransferFunction};
+use crate::simd::{InstructionSet, instruction_set};
 use num_complex::Complex64;
 use serde::Serialize;
-use wide::f64x4;
-
-use crate::error::{Error, Result};
-use crate::lti::{TimeBase, TransferFunction};
 
 /// Magnitude reported for a zero that lies exactly on the frequency grid.
 pub const MAGNITUDE_FLOOR_DB: f64 = -400.0;
@@ -109,12 +109,22 @@ pub fn frequency_response<T: TimeBase>(
     system: &TransferFunction<T>,
     omega_rad_s: &[f64],
 ) -> Result<FrequencyResponse> {
+    frequency_response_with(instruction_set(), system, omega_rad_s)
+}
+
+/// [`frequency_response`] with the lane loop compiled for `set` (one the processor has).
+fn frequency_response_with<T: TimeBase>(
+    set: InstructionSet,
+    system: &TransferFunction<T>,
+    omega_rad_s: &[f64],
+) -> Result<FrequencyResponse> {
     check_grid(omega_rad_s)?;
     let n = omega_rad_s.len();
     let mut magnitude_db = vec![0.0; n];
     let mut phase_deg = vec![0.0; n];
     let mut numerator_zero = vec![false; n];
     evaluate_lanes(
+        set,
         system,
         omega_rad_s,
         &mut magnitude_db,
@@ -153,10 +163,16 @@ pub fn frequency_response<T: TimeBase>(
     })
 }
 
-/// Magnitude (dB) and wrapped phase (degrees) at each frequency, four frequencies at a time in
-/// SIMD lanes (`wide`, whose sin, cos, atan2 and ln are within a few ulp of libm's). Marks where
-/// the numerator vanishes; a vanishing denominator is an error.
+/// Frequencies per lane block: one AVX-512 register, two AVX2, four SSE2.
+const W: usize = 8;
+
+/// Magnitude (dB) and wrapped phase (degrees) at each frequency, `W` frequencies at a time in
+/// lanes ([`lane_math`]'s sin/cos, ln and atan2, in the copy compiled for the processor's widest
+/// instruction set: [`crate::simd`]). A frequency outside those functions' domains (ωT beyond
+/// 10⁶, a magnitude ratio that is not a normal number) is redone alone with libm. Marks where the
+/// numerator vanishes; a vanishing denominator is an error.
 fn evaluate_lanes<T: TimeBase>(
+    set: InstructionSet,
     system: &TransferFunction<T>,
     omega: &[f64],
     magnitude_db: &mut [f64],
@@ -166,64 +182,193 @@ fn evaluate_lanes<T: TimeBase>(
     let num = system.numerator().ascending();
     let den = system.denominator().ascending();
     let sample_time = system.time_base().sample_time();
-    let lanes = omega.len().div_ceil(4);
-    for lane in 0..lanes {
-        let base = lane * 4;
-        let mut w = [omega[omega.len() - 1]; 4];
-        let count = (omega.len() - base).min(4);
-        w[..count].copy_from_slice(&omega[base..base + count]);
-        let w = f64x4::from(w);
-        // The evaluation point x = jω or e^{jωT}, as (re, im) lanes.
-        let (xr, xi) = match sample_time {
-            Some(t) => {
-                let (sin, cos) = (w * f64x4::splat(t)).sin_cos();
-                (cos, sin)
-            }
-            None => (f64x4::ZERO, w),
-        };
-        let (nr, ni) = horner_lanes(num, xr, xi);
-        let (dr, di) = horner_lanes(den, xr, xi);
-        let nn = nr * nr + ni * ni;
-        let dn = dr * dr + di * di;
-        // N · conj(D) has the phase of N/D.
-        let (pr, pi) = (nr * dr + ni * di, ni * dr - nr * di);
-        let db = f64x4::splat(DB_PER_NEPER_POWER) * (nn / dn).ln();
-        let phase = f64x4::atan2(pi, pr) * f64x4::splat(180.0 / std::f64::consts::PI);
-        let (nn, dn, db, phase) = (
-            nn.to_array(),
-            dn.to_array(),
-            db.to_array(),
-            phase.to_array(),
-        );
-        for i in 0..count {
-            let k = base + i;
-            if dn[i] == 0.0 {
-                return Err(Error::FrequencyAtPole {
-                    omega_rad_s: omega[k],
-                });
-            }
-            numerator_zero[k] = nn[i] == 0.0;
-            magnitude_db[k] = if nn[i] == 0.0 {
-                MAGNITUDE_FLOOR_DB
-            } else {
-                db[i].max(MAGNITUDE_FLOOR_DB)
-            };
-            phase_deg[k] = phase[i];
+    // `numerator_zero` first marks the points to look at again: a vanishing numerator or
+    // denominator, or a lane function outside its domain.
+    let out = LaneOutputs {
+        magnitude_db,
+        phase_deg,
+        special: numerator_zero,
+    };
+    evaluate_dispatched(set, num, den, sample_time, omega, out);
+    for k in 0..omega.len() {
+        if !numerator_zero[k] {
+            continue;
         }
+        let point = scalar_point(system, omega[k]);
+        if point.dn == 0.0 {
+            return Err(Error::FrequencyAtPole {
+                omega_rad_s: omega[k],
+            });
+        }
+        numerator_zero[k] = point.nn == 0.0;
+        magnitude_db[k] = if point.nn == 0.0 {
+            MAGNITUDE_FLOOR_DB
+        } else {
+            point.db.max(MAGNITUDE_FLOOR_DB)
+        };
+        phase_deg[k] = point.phase_deg;
     }
     Ok(())
 }
 
-/// Horner's rule for real ascending coefficients at four complex points.
+/// Where the lane loop writes: dB, wrapped phase in degrees, and whether a point needs another
+/// look ([`scalar_point`]).
+struct LaneOutputs<'a> {
+    magnitude_db: &'a mut [f64],
+    phase_deg: &'a mut [f64],
+    special: &'a mut [bool],
+}
+
+/// One frequency's |N|², |D|², dB and wrapped phase.
+struct RawPoint {
+    nn: f64,
+    dn: f64,
+    db: f64,
+    phase_deg: f64,
+}
+
+/// The point with libm and complex arithmetic (frequencies outside the lane functions' domains).
+fn scalar_point<T: TimeBase>(system: &TransferFunction<T>, omega: f64) -> RawPoint {
+    let x = system.time_base().frequency_point(omega);
+    let n = horner_complex(system.numerator().ascending(), x);
+    let d = horner_complex(system.denominator().ascending(), x);
+    RawPoint {
+        nn: n.norm_sqr(),
+        dn: d.norm_sqr(),
+        db: 20.0 * (n.norm().log10() - d.norm().log10()),
+        phase_deg: (n.arg() - d.arg()).to_degrees(),
+    }
+}
+
+fn horner_complex(ascending: &[f64], x: Complex64) -> Complex64 {
+    ascending
+        .iter()
+        .rev()
+        .fold(Complex64::new(0.0, 0.0), |acc, &c| acc * x + c)
+}
+
+/// The lane loop over all frequencies (a short last block is padded with the last frequency).
 #[inline(always)]
-fn horner_lanes(ascending: &[f64], xr: f64x4, xi: f64x4) -> (f64x4, f64x4) {
-    let (mut ar, mut ai) = (f64x4::ZERO, f64x4::ZERO);
+fn evaluate_portable(
+    num: &[f64],
+    den: &[f64],
+    sample_time: Option<f64>,
+    omega: &[f64],
+    out: LaneOutputs<'_>,
+) {
+    let blocks = omega
+        .chunks(W)
+        .zip(out.magnitude_db.chunks_mut(W))
+        .zip(out.phase_deg.chunks_mut(W))
+        .zip(out.special.chunks_mut(W));
+    for (((w, db), phase), special) in blocks {
+        let mut block = [w[w.len() - 1]; W];
+        block[..w.len()].copy_from_slice(w);
+        let (b_db, b_phase, b_special) = evaluate_block(num, den, sample_time, &block);
+        db.copy_from_slice(&b_db[..w.len()]);
+        phase.copy_from_slice(&b_phase[..w.len()]);
+        special.copy_from_slice(&b_special[..w.len()]);
+    }
+}
+
+/// `W` frequencies: x = jω or e^{jωT}, N(x) and D(x) by Horner's rule, |N|², |D|², and the
+/// magnitude (dB, floored) and wrapped phase (degrees) of N/D from |N|²/|D|² and N·conj(D);
+/// marks the points where N or D vanishes or a lane function left its domain.
+#[inline(always)]
+fn evaluate_block(
+    num: &[f64],
+    den: &[f64],
+    sample_time: Option<f64>,
+    omega: &[f64; W],
+) -> ([f64; W], [f64; W], [bool; W]) {
+    let (mut xr, mut xi, mut x_fast) = ([0.0; W], [0.0; W], [true; W]);
+    match sample_time {
+        Some(t) => {
+            for i in 0..W {
+                let theta = omega[i] * t;
+                let (sin, cos) = lane_math::sin_cos(theta);
+                (xr[i], xi[i]) = (cos, sin);
+                x_fast[i] = lane_math::sin_cos_in_domain(theta);
+            }
+        }
+        None => xi = *omega,
+    }
+    let (nr, ni) = horner_lanes(num, &xr, &xi);
+    let (dr, di) = horner_lanes(den, &xr, &xi);
+    let (mut db, mut phase, mut special) = ([0.0; W], [0.0; W], [false; W]);
+    for i in 0..W {
+        let nn = nr[i] * nr[i] + ni[i] * ni[i];
+        let dn = dr[i] * dr[i] + di[i] * di[i];
+        // N · conj(D) has the phase of N/D.
+        let (pr, pi) = (nr[i] * dr[i] + ni[i] * di[i], ni[i] * dr[i] - nr[i] * di[i]);
+        let ratio = nn / dn;
+        db[i] = (DB_PER_NEPER_POWER * lane_math::ln(ratio)).max(MAGNITUDE_FLOOR_DB);
+        phase[i] = lane_math::atan2(pi, pr) * (180.0 / std::f64::consts::PI);
+        let fast = x_fast[i] & lane_math::ln_in_domain(ratio) & lane_math::atan2_in_domain(pi, pr);
+        special[i] = !fast | (nn == 0.0) | (dn == 0.0);
+    }
+    (db, phase, special)
+}
+
+/// Horner's rule for real ascending coefficients at `W` complex points.
+#[inline(always)]
+fn horner_lanes(ascending: &[f64], xr: &[f64; W], xi: &[f64; W]) -> ([f64; W], [f64; W]) {
+    let (mut ar, mut ai) = ([0.0; W], [0.0; W]);
     for &c in ascending.iter().rev() {
-        let r = ar * xr - ai * xi + f64x4::splat(c);
-        ai = ar * xi + ai * xr;
-        ar = r;
+        for i in 0..W {
+            let r = ar[i] * xr[i] - ai[i] * xi[i] + c;
+            ai[i] = ar[i] * xi[i] + ai[i] * xr[i];
+            ar[i] = r;
+        }
     }
     (ar, ai)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn evaluate_avx512(
+    num: &[f64],
+    den: &[f64],
+    sample_time: Option<f64>,
+    omega: &[f64],
+    out: LaneOutputs<'_>,
+) {
+    evaluate_portable(num, den, sample_time, omega, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn evaluate_avx2(
+    num: &[f64],
+    den: &[f64],
+    sample_time: Option<f64>,
+    omega: &[f64],
+    out: LaneOutputs<'_>,
+) {
+    evaluate_portable(num, den, sample_time, omega, out)
+}
+
+/// Calls the copy of the lane loop compiled for `set`.
+#[allow(unsafe_code)]
+fn evaluate_dispatched(
+    set: InstructionSet,
+    num: &[f64],
+    den: &[f64],
+    sample_time: Option<f64>,
+    omega: &[f64],
+    out: LaneOutputs<'_>,
+) {
+    match set {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `evaluate_avx512` is safe code compiled with AVX-512F instructions; calling it
+        // is sound exactly when the processor has AVX-512F, and `set` is AVX-512 only when
+        // `simd::available_instruction_sets` detected it (`is_x86_feature_detected!`).
+        InstructionSet::Avx512 => unsafe { evaluate_avx512(num, den, sample_time, omega, out) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above, with AVX2 detected by `is_x86_feature_detected!("avx2")`.
+        InstructionSet::Avx2 => unsafe { evaluate_avx2(num, den, sample_time, omega, out) },
+        _ => evaluate_portable(num, den, sample_time, omega, out),
+    }
 }
 
 /// 10 / ln 10: converts ln of a power ratio to dB.
@@ -277,6 +422,7 @@ fn arg_deg(c: Complex64) -> f64 {
 mod tests {
     use super::*;
     use crate::lti::TransferFunction;
+    use crate::simd::available_instruction_sets;
 
     #[test]
     fn first_order_lag_in_closed_form() {
@@ -308,6 +454,58 @@ mod tests {
         }
         // At Nyquist the zero at -1 is hit up to the rounding of e^{jπ}: a deep notch.
         assert!(r.magnitude_db[199] < -300.0);
+    }
+
+    /// Every instruction-set copy of the lane loop gives the same bits.
+    #[test]
+    fn instruction_sets_give_identical_responses() {
+        let plant = crate::nominal::g1_zoh(0.04).unwrap();
+        let lead = TransferFunction::discrete(&[0.004, -0.00368], &[1.0, -0.6], 0.04).unwrap();
+        let l = lead.series(&plant).unwrap();
+        let w = log_grid(1e-3, std::f64::consts::PI / 0.04, 1001).unwrap();
+        let reference = frequency_response(&l, &w).unwrap();
+        for &set in available_instruction_sets() {
+            assert_eq!(
+                frequency_response_with(set, &l, &w).unwrap(),
+                reference,
+                "{set:?}"
+            );
+        }
+    }
+
+    /// Frequencies where the lane functions are out of their domains (ωT beyond 10⁶, |G|² beyond
+    /// the largest double) are evaluated with libm, and agree with G evaluated directly.
+    #[test]
+    fn points_outside_the_lane_domains_agree_with_direct_evaluation() {
+        let t = 0.04;
+        let g = TransferFunction::discrete(&[0.5, 0.2], &[1.0, -1.5, 0.7], t).unwrap();
+        let w = [1.0, 2.4e7 + 1.0, 5e7 + 3.0, 1.0e8 + 7.0];
+        let r = frequency_response(&g, &w).unwrap();
+        for (i, &omega) in w.iter().enumerate() {
+            let h = g.evaluate(Complex64::from_polar(1.0, omega * t));
+            assert!(
+                (r.magnitude_db[i] - 20.0 * h.norm().log10()).abs() < 1e-9,
+                "{omega}"
+            );
+            let wrapped = (r.phase_deg[i] - h.arg().to_degrees()).rem_euclid(360.0);
+            assert!(
+                wrapped.min(360.0 - wrapped) < 1e-6,
+                "{omega}: {}",
+                r.phase_deg[i]
+            );
+        }
+        // 1e300/(s + 1): |G|² overflows a double; 20 log10 |G| does not.
+        let huge = TransferFunction::continuous(&[1e300], &[1.0, 1.0]).unwrap();
+        let r = frequency_response(&huge, &[1.0, 10.0]).unwrap();
+        for (i, omega) in [1.0f64, 10.0].into_iter().enumerate() {
+            let mag = 6000.0 - 10.0 * (1.0 + omega * omega).log10();
+            assert!(
+                (r.magnitude_db[i] - mag).abs() < 1e-9,
+                "{}",
+                r.magnitude_db[i]
+            );
+            assert!((r.phase_deg[i] + omega.atan().to_degrees()).abs() < 1e-9);
+        }
     }
 
     #[test]

@@ -25,6 +25,7 @@
 
 pub mod discretize;
 pub mod frequency;
+mod lane_math;
 pub mod margins;
 pub mod time_response;
 
