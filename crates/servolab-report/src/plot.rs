@@ -557,23 +557,30 @@ impl Window {
         if points.len() == 1 && self.contains(points[0]) {
             return vec![points.to_vec()];
         }
+        // A clipped segment continues the current piece when it starts where the last one ended
+        // (in drawing units, to rounding: a + 1·(b − a) need not be b exactly).
+        let eps = 1e-9 * ((self.x.1 - self.x.0).abs() + (self.y.1 - self.y.0).abs());
+        let mut last_end: Option<(f64, f64)> = None;
         for pair in points.windows(2) {
             let (a, b) = (self.drawing_units(pair[0]), self.drawing_units(pair[1]));
             match self.clip_segment(a, b) {
                 Some((p, q)) => {
-                    let (p, q) = (self.data_units(p), self.data_units(q));
-                    if current.last() != Some(&p) {
+                    let continues = last_end
+                        .is_some_and(|e| (e.0 - p.0).abs() <= eps && (e.1 - p.1).abs() <= eps);
+                    if !continues {
                         if !current.is_empty() {
                             pieces.push(std::mem::take(&mut current));
                         }
-                        current.push(p);
+                        current.push(self.data_units(p));
                     }
-                    current.push(q);
+                    current.push(self.data_units(q));
+                    last_end = Some(q);
                 }
                 None => {
                     if !current.is_empty() {
                         pieces.push(std::mem::take(&mut current));
                     }
+                    last_end = None;
                 }
             }
         }
@@ -736,6 +743,35 @@ mod tests {
         assert_eq!(*pieces[1].last().unwrap(), (0.5, 0.25));
         assert!((pieces[1][0].0 - 1.0).abs() < 1e-12);
         assert!(!w.contains((4.0, 0.0)) && w.contains((1.0, 1.0)));
+    }
+
+    /// A line inside the window stays one piece, although the end of a clipped segment,
+    /// a + 1·(b − a), need not be the next segment's start b bit for bit.
+    #[test]
+    fn a_line_inside_the_window_is_one_piece() {
+        let plot = Plot::new(
+            Axis::linear("x").with_range(-4.0, 4.0),
+            Axis::linear("y").with_range(-4.0, 4.0),
+        );
+        let w = Window::of(&plot, (-4.0, 4.0), (-4.0, 4.0));
+        // A deterministic scatter of points in (−3, 3)², most of whose steps round.
+        let points: Vec<(f64, f64)> = (0..200)
+            .map(|i| {
+                let i = f64::from(i);
+                (
+                    3.0 * (i * 0.618_033_988_7).sin(),
+                    3.0 * (i * 1.324_717_957).cos(),
+                )
+            })
+            .collect();
+        let inexact = points
+            .windows(2)
+            .filter(|p| p[0].1 + (p[1].1 - p[0].1) != p[1].1)
+            .count();
+        assert!(inexact > 5, "the test needs steps that round ({inexact})");
+        let pieces = w.clip(&points);
+        assert_eq!(pieces.len(), 1);
+        assert_eq!(pieces[0].len(), points.len());
     }
 
     #[test]
