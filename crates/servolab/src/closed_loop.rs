@@ -297,7 +297,20 @@ impl LoopKernel {
             command_v: vec![0.0; n],
             ..LoopSamples::default()
         };
-        let (running, diverged_at) = self.simulate_into(reference, &mut samples);
+        let (mut running, diverged_at) = self.simulate_into(reference, &mut samples);
+        if diverged_at.is_none() {
+            // The order-free figures, from the stored signals in wide passes rather than in
+            // the sample loop (which `SampleMetrics` keeps short).
+            running.max_abs_error = peak_abs(&samples.error_counts);
+            running.max_abs_u = peak_abs(&samples.command_v);
+            let limit = self.options.command_limit_v;
+            let saturated = samples
+                .unclipped_command_v
+                .iter()
+                .filter(|v| v.abs() > limit)
+                .count();
+            running.saturated = saturated as f64;
+        }
         Ok(self.finish(reference, samples, running, diverged_at))
     }
 
@@ -366,7 +379,7 @@ impl LoopKernel {
             bound: self.options.divergence_bound_counts,
             bound_v: self.options.divergence_bound_v,
         };
-        run_fixed::<f64, AllMetrics, _, NP, NV>(
+        run_fixed::<f64, SampleMetrics, _, NP, NV>(
             &coefficients,
             reference,
             self.options.command_limit_v,
@@ -529,6 +542,35 @@ pub(crate) trait MetricSet {
     const SATURATION: bool;
     /// Keep the chatter sum.
     const CHATTER: bool;
+}
+
+/// The figures a single run accumulates sample by sample: the sums (whose value depends on their
+/// order) and peak |v|; the order-free peaks and the saturation count are taken afterwards from
+/// the stored signals, in passes that vectorize.
+struct SampleMetrics;
+
+impl MetricSet for SampleMetrics {
+    const ERROR_PEAK: bool = false;
+    const APPLIED_PEAK: bool = false;
+    const SATURATION: bool = false;
+    const CHATTER: bool = true;
+}
+
+/// max |x| over finite `x` in eight running maxima (for finite values the maximum in any order
+/// is the same number as one sequential [`max`]), 0 for an empty slice.
+fn peak_abs(x: &[f64]) -> f64 {
+    const N: usize = 8;
+    let mut peaks = [0.0f64; N];
+    let chunks = x.chunks_exact(N);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for i in 0..N {
+            peaks[i] = max(peaks[i], c[i].abs());
+        }
+    }
+    rest.iter()
+        .chain(&peaks)
+        .fold(0.0, |peak, v| max(peak, v.abs()))
 }
 
 /// Every figure of [`LoopMetrics`].
