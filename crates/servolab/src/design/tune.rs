@@ -575,11 +575,12 @@ impl Judge<'_> {
         let count = rows.len() / p;
         let mut out = Vec::with_capacity(count);
         progress.begin(Stage::Global, count as u64);
+        // One output vector per model, reused from chunk to chunk.
+        let mut scores = vec![Vec::new(); batches.len()];
         for chunk in rows.chunks(p * 65_536) {
-            let scores = batches
-                .iter()
-                .map(|b| b.evaluate(chunk, Figures::Search))
-                .collect::<Result<Vec<_>>>()?;
+            for (batch, out) in batches.iter().zip(scores.iter_mut()) {
+                batch.evaluate_into(chunk, Figures::Search, out)?;
+            }
             for i in 0..chunk.len() / p {
                 let metrics: Option<Vec<_>> = scores.iter().map(|s| s[i].metrics).collect();
                 out.push(match metrics {
