@@ -467,12 +467,44 @@ pub enum Error {
 impl Error {
     /// Builds [`Error::NonFinite`] for the first non-finite value of `values`, if any.
     pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+        // The common case in branch-free blocks, which vectorize (a search checks millions of
+        // candidate parameters); only a failing slice is searched for its first bad value.
+        let finite = values
+            .chunks(256)
+            .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()));
+        if finite {
+            return Ok(());
+        }
         match values.iter().find(|v| !v.is_finite()) {
             Some(&value) => Err(Error::NonFinite {
                 what: what.to_string(),
                 value,
             }),
             None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The blockwise pass finds a bad value wherever it sits, and reports the first one.
+    #[test]
+    fn check_finite_reports_the_first_bad_value() {
+        let mut values = vec![1.5; 1000];
+        assert!(Error::check_finite("x", &values).is_ok());
+        assert!(Error::check_finite("x", &[]).is_ok());
+        values[999] = f64::NEG_INFINITY;
+        values[700] = f64::INFINITY;
+        match Error::check_finite("x", &values) {
+            Err(Error::NonFinite { value, .. }) => assert_eq!(value, f64::INFINITY),
+            other => panic!("{other:?}"),
+        }
+        values[255] = f64::NAN;
+        match Error::check_finite("x", &values) {
+            Err(Error::NonFinite { value, .. }) => assert!(value.is_nan()),
+            other => panic!("{other:?}"),
         }
     }
 }
