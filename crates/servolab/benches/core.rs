@@ -10,7 +10,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use num_complex::Complex64;
 use servolab::closed_loop::{LoopKernel, LoopOptions, simulate_closed_loop};
 use servolab::controller::Controller;
-use servolab::lti::frequency::{frequency_response, log_grid};
+use servolab::lti::frequency::{frequency_response, frequency_response_with, log_grid};
 use servolab::nominal;
 use servolab::poly::Polynomial;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
@@ -51,6 +51,17 @@ fn frequency(c: &mut Criterion) {
     c.bench_function("frequency_response_1000_points_lead_g1", |b| {
         b.iter(|| frequency_response(black_box(&loop_gain), black_box(&grid)))
     });
+    // The same with each instruction set the processor has (identical numbers; speed only).
+    for &set in servolab::design::batch::available_instruction_sets() {
+        c.bench_function(
+            &format!("frequency_response_1000_points_lead_g1_{set:?}"),
+            |b| {
+                b.iter(|| {
+                    frequency_response_with(set, black_box(&loop_gain), black_box(&grid)).unwrap()
+                })
+            },
+        );
+    }
     c.bench_function("margins_lead_g1", |b| {
         b.iter(|| servolab::lti::margins::margins(black_box(&loop_gain)))
     });

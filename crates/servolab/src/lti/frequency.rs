@@ -26,7 +26,8 @@
 use crate::error::{Error, Result};
 use crate::lti::lane_math;
 use crate::lti::{TimeBase, TransferFunction};
-use crate::simd::{InstructionSet, instruction_set};
+pub use crate::simd::InstructionSet;
+use crate::simd::{available_instruction_sets, instruction_set};
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -112,12 +113,21 @@ pub fn frequency_response<T: TimeBase>(
     frequency_response_with(instruction_set(), system, omega_rad_s)
 }
 
-/// [`frequency_response`] with the lane loop compiled for `set` (one the processor has).
-fn frequency_response_with<T: TimeBase>(
+/// [`frequency_response`] with the lane loop compiled for `set` instead of the widest one the
+/// processor has (to compare them: all give identical numbers); a set the processor lacks is an
+/// error.
+pub fn frequency_response_with<T: TimeBase>(
     set: InstructionSet,
     system: &TransferFunction<T>,
     omega_rad_s: &[f64],
 ) -> Result<FrequencyResponse> {
+    if !available_instruction_sets().contains(&set) {
+        return Err(Error::OutOfRange {
+            name: format!("instruction set {set:?}"),
+            value: f64::NAN,
+            expected: format!("one this processor has: {:?}", available_instruction_sets()),
+        });
+    }
     check_grid(omega_rad_s)?;
     let n = omega_rad_s.len();
     let mut magnitude_db = vec![0.0; n];
@@ -163,10 +173,15 @@ fn frequency_response_with<T: TimeBase>(
     })
 }
 
-/// Frequencies per lane block: one AVX-512 register, two AVX2, four SSE2.
-const W: usize = 8;
+/// Frequencies per lane block in each instruction-set copy: four vector registers' worth with
+/// AVX-512 and AVX2, eight with SSE2, so that the long dependency chains of the lane functions
+/// overlap (measured best of 8, 16, 32 and 64). A lane computes the same whatever the block
+/// width, so the copies agree bit for bit (a test).
+const W_AVX512: usize = 32;
+const W_AVX2: usize = 16;
+const W_PORTABLE: usize = 16;
 
-/// Magnitude (dB) and wrapped phase (degrees) at each frequency, `W` frequencies at a time in
+/// Magnitude (dB) and wrapped phase (degrees) at each frequency, a block of frequencies at a time in
 /// lanes ([`lane_math`]'s sin/cos, ln and atan2, in the copy compiled for the processor's widest
 /// instruction set: [`crate::simd`]). A frequency outside those functions' domains (ωT beyond
 /// 10⁶, a magnitude ratio that is not a normal number) is redone alone with libm. Marks where the
@@ -249,7 +264,7 @@ fn horner_complex(ascending: &[f64], x: Complex64) -> Complex64 {
 
 /// The lane loop over all frequencies (a short last block is padded with the last frequency).
 #[inline(always)]
-fn evaluate_portable(
+fn evaluate_portable<const W: usize>(
     num: &[f64],
     den: &[f64],
     sample_time: Option<f64>,
@@ -275,7 +290,7 @@ fn evaluate_portable(
 /// magnitude (dB, floored) and wrapped phase (degrees) of N/D from |N|²/|D|² and N·conj(D);
 /// marks the points where N or D vanishes or a lane function left its domain.
 #[inline(always)]
-fn evaluate_block(
+fn evaluate_block<const W: usize>(
     num: &[f64],
     den: &[f64],
     sample_time: Option<f64>,
@@ -312,7 +327,11 @@ fn evaluate_block(
 
 /// Horner's rule for real ascending coefficients at `W` complex points.
 #[inline(always)]
-fn horner_lanes(ascending: &[f64], xr: &[f64; W], xi: &[f64; W]) -> ([f64; W], [f64; W]) {
+fn horner_lanes<const W: usize>(
+    ascending: &[f64],
+    xr: &[f64; W],
+    xi: &[f64; W],
+) -> ([f64; W], [f64; W]) {
     let (mut ar, mut ai) = ([0.0; W], [0.0; W]);
     for &c in ascending.iter().rev() {
         for i in 0..W {
@@ -333,7 +352,7 @@ fn evaluate_avx512(
     omega: &[f64],
     out: LaneOutputs<'_>,
 ) {
-    evaluate_portable(num, den, sample_time, omega, out)
+    evaluate_portable::<W_AVX512>(num, den, sample_time, omega, out)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -345,7 +364,7 @@ fn evaluate_avx2(
     omega: &[f64],
     out: LaneOutputs<'_>,
 ) {
-    evaluate_portable(num, den, sample_time, omega, out)
+    evaluate_portable::<W_AVX2>(num, den, sample_time, omega, out)
 }
 
 /// Calls the copy of the lane loop compiled for `set`.
@@ -367,7 +386,7 @@ fn evaluate_dispatched(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, with AVX2 detected by `is_x86_feature_detected!("avx2")`.
         InstructionSet::Avx2 => unsafe { evaluate_avx2(num, den, sample_time, omega, out) },
-        _ => evaluate_portable(num, den, sample_time, omega, out),
+        _ => evaluate_portable::<W_PORTABLE>(num, den, sample_time, omega, out),
     }
 }
 
@@ -422,7 +441,6 @@ fn arg_deg(c: Complex64) -> f64 {
 mod tests {
     use super::*;
     use crate::lti::TransferFunction;
-    use crate::simd::available_instruction_sets;
 
     #[test]
     fn first_order_lag_in_closed_form() {
