@@ -265,7 +265,7 @@ pub struct DesignArgs {
     /// Your initials (lower case) for the file name <initials><type>.m.
     #[arg(long, default_value = "sl")]
     pub initials: String,
-    /// Folder to write the files to.
+    /// Folder to write the files to (created if missing).
     #[arg(short = 'o', long = "output-dir", default_value = ".")]
     pub output_dir: std::path::PathBuf,
     /// Replace existing files.

@@ -169,6 +169,21 @@ fn tuned_design_and_analysis_commands() {
     assert_eq!(csv.lines().count(), 51);
 }
 
+/// `-o` names a folder that does not exist yet: it is made; a design that fails leaves none.
+#[test]
+fn design_makes_its_output_folder_and_a_failure_removes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let made = dir.path().join("new").join("designs");
+    run_ok(&["design", "pd", "-o", made.to_str().unwrap()]);
+    assert!(made.join("slpd.m").exists() && made.join("slpd.json").exists());
+    let unmade = dir.path().join("other").join("designs");
+    run_fails(
+        &["design", "lag", "-o", unmade.to_str().unwrap()],
+        "unknown controller form 'lag'",
+    );
+    assert!(!dir.path().join("other").exists());
+}
+
 #[test]
 fn bad_input_is_explained_with_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();

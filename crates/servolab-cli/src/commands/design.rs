@@ -42,6 +42,17 @@ struct DesignReport<'a> {
 }
 
 pub fn run(args: &DesignArgs) -> Result<()> {
+    // The folder is made (and proved writable) before any work, as `servolab run` does, and
+    // removed again if the command fails.
+    let created = super::run::prepare_output_dir(&args.output_dir)?;
+    let outcome = design_into(args);
+    if outcome.is_err() {
+        super::run::remove_created(&created);
+    }
+    outcome
+}
+
+fn design_into(args: &DesignArgs) -> Result<()> {
     let kind: ControllerKind = args.kind.parse()?;
     let plant = plant_from_args(&args.plant)?;
     let reference = reference_for(&plant)?;

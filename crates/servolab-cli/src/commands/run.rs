@@ -109,7 +109,7 @@ fn load_config(args: &RunArgs) -> Result<RunConfig> {
 
 /// Creates the folder and proves it writable before any work, so an unwritable folder fails fast.
 /// Returns the folders it created, outermost first.
-fn prepare_output_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+pub(crate) fn prepare_output_dir(dir: &Path) -> Result<Vec<PathBuf>> {
     let created: Vec<PathBuf> = {
         let mut missing: Vec<PathBuf> = dir
             .ancestors()
@@ -136,7 +136,7 @@ fn prepare_output_dir(dir: &Path) -> Result<Vec<PathBuf>> {
 
 /// A failed run leaves no trace: the folders it created go again, innermost first, and only while
 /// empty, so nothing that was there before, and nothing written, can be removed.
-fn remove_created(created: &[PathBuf]) {
+pub(crate) fn remove_created(created: &[PathBuf]) {
     for dir in created.iter().rev() {
         let _ = std::fs::remove_dir(dir);
     }
