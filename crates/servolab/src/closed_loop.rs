@@ -1228,4 +1228,66 @@ mod tests {
         assert!(simulate_closed_loop(&plant(), &c, &[], &LoopOptions::default()).is_err());
         assert!(simulate_closed_loop(&plant(), &c, &[f64::NAN], &LoopOptions::default()).is_err());
     }
+
+    /// The heap fallback of the direct form is the fixed-order kernel's arithmetic: on orders that
+    /// have a kernel, both give the same figures bit for bit and stop at the same sample (stable,
+    /// saturating and diverging loops, every controller form).
+    #[test]
+    fn direct_fallback_equals_fixed_kernel() {
+        let g3 = plant()
+            .series(&TransferFunction::discrete(&[0.3], &[1.0, -0.7], 0.04).unwrap())
+            .unwrap();
+        let reference: Vec<f64> = (0..126)
+            .map(|k| 1000.0 * (f64::from(k) * 0.07).sin())
+            .collect();
+        let controllers = [
+            Controller::P { k: 0.004 },
+            Controller::Pi { b: -0.97, k: 0.003 },
+            Controller::Lead {
+                a: -0.6,
+                b: -0.92,
+                k: 0.004,
+            },
+            Controller::Lead {
+                a: -0.6,
+                b: -0.92,
+                k: 0.5,
+            },
+            Controller::Pd { b: -0.9, k: 0.02 },
+            Controller::Pid {
+                b1: -1.8,
+                b2: 0.81,
+                k: 0.02,
+            },
+            Controller::PidLead {
+                a: 1.3,
+                b1: -1.8,
+                b2: 0.81,
+                k: 0.02,
+            },
+        ];
+        let mut diverged = 0;
+        for g in [plant(), g3] {
+            for c in &controllers {
+                for limit in [4.0, 1e9] {
+                    let options = LoopOptions {
+                        command_limit_v: limit,
+                        ..LoopOptions::default()
+                    };
+                    let kernel = LoopKernel::new(&g, c, &options).unwrap();
+                    let sink = || BoundSink {
+                        bound: options.divergence_bound_counts,
+                        bound_v: options.divergence_bound_v,
+                    };
+                    let (fixed, at_fixed) = direct_figures(&kernel, &reference, &mut sink());
+                    let (heap, at_heap) = direct_dynamic(&kernel, &reference, &mut sink());
+                    assert_eq!(at_fixed, at_heap, "{c}");
+                    let n = at_fixed.map_or(reference.len(), |k| k + 1);
+                    assert_eq!(fixed.metrics(n), heap.metrics(n), "{c}");
+                    diverged += usize::from(at_fixed.is_some());
+                }
+            }
+        }
+        assert!(diverged > 0, "the test must include a diverging loop");
+    }
 }
