@@ -22,10 +22,10 @@ fn write_m(dir: &Path, name: &str, controller: Controller, predicted: Option<f64
 }
 
 fn lab_rms(controller: &Controller) -> f64 {
-    let r = build_trajectory(&TrajectorySpec::seed_reference()).unwrap();
+    let r = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
     evaluate_on_rig(
         &RigParameters::default(),
-        controller,
+        &servolab::controller::SampledController::on(*controller, r.time_base),
         &r.position_counts,
         &EvaluationOptions::default(),
     )
@@ -37,7 +37,7 @@ fn lab_rms(controller: &Controller) -> f64 {
 #[test]
 fn grade_reports_every_file_with_a_verdict() {
     let dir = tempfile::tempdir().unwrap();
-    let good = servolab::nominal::default_lead();
+    let good = servolab::brief::default_lead();
     let measured = lab_rms(&good);
     write_m(dir.path(), "abclead.m", good, Some(measured));
     write_m(dir.path(), "abdlead.m", good, Some(measured / 2.0));
@@ -103,7 +103,7 @@ fn grade_without_files_is_an_error() {
 #[test]
 fn lab_evaluate_takes_a_controller_file() {
     let dir = tempfile::tempdir().unwrap();
-    let c = servolab::nominal::default_lead();
+    let c = servolab::brief::default_lead();
     write_m(dir.path(), "gpslead.m", c, Some(61.5));
     let out = servolab()
         .args(["lab", "evaluate", "--json"])

@@ -16,7 +16,7 @@ use servolab::model_file::ModelFile;
 const T: f64 = 0.04;
 
 fn experiment(name: &str, u: Vec<f64>) -> Experiment {
-    let g = servolab::nominal::g1_zoh(T).unwrap();
+    let g = servolab::brief::g1_zoh(T).unwrap();
     let y: Vec<f64> = forced_response(&g, &u)
         .unwrap()
         .output

@@ -26,7 +26,7 @@ const LEAD: [&str; 8] = [
 ];
 
 fn library_evaluation(rig: &RigParameters) -> servolab::lab::evaluate::LabEvaluation {
-    let r = build_trajectory(&TrajectorySpec::seed_reference()).unwrap();
+    let r = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
     let lead = Controller::Lead {
         a: -0.6,
         b: -0.92,
@@ -34,7 +34,7 @@ fn library_evaluation(rig: &RigParameters) -> servolab::lab::evaluate::LabEvalua
     };
     evaluate_on_rig(
         rig,
-        &lead,
+        &servolab::controller::SampledController::on(lead, r.time_base),
         &r.position_counts,
         &EvaluationOptions::default(),
     )

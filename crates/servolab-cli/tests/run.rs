@@ -7,9 +7,9 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
-use servolab::closed_loop::{LoopOptions, simulate_closed_loop};
 use servolab::design::files::MFile;
 use servolab::pipeline::{Quiet, RunConfig, run_pipeline};
+use servolab::simulate::{LoopOptions, simulate_closed_loop};
 
 const CANDIDATES: &str = "16384";
 
@@ -122,7 +122,10 @@ fn run_writes_every_output_and_agrees_with_the_library() {
         };
         let rerun = simulate_closed_loop(
             &library.model.plant,
-            &file.controller,
+            &servolab::controller::SampledController::on(
+                file.controller,
+                library.model.plant.time_base(),
+            ),
             &library.trajectory.position_counts,
             &options,
         )

@@ -8,11 +8,11 @@
 //! command — predicted and on the rig), the summary table, and the RMS-versus-peak-command
 //! trade-off.
 
-use servolab::closed_loop::LoopSamples;
 use servolab::design::files::DesignMethod;
 use servolab::identify::IdentifiedModel;
 use servolab::identify::structure::{Method, Variant};
 use servolab::pipeline::{DataSource, DesignOutcome, LabRig, RunResult};
+use servolab::simulate::LoopSamples;
 use servolab::trajectory::Trajectory;
 
 use crate::diagram::{LoopDiagram, render_loop_diagram};

@@ -8,16 +8,17 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use num_complex::Complex64;
-use servolab::closed_loop::{LoopKernel, LoopOptions, simulate_closed_loop};
+use servolab::brief;
 use servolab::controller::Controller;
+use servolab::controller::SampledController;
 use servolab::lti::frequency::{frequency_response, frequency_response_with, log_grid};
-use servolab::nominal;
 use servolab::poly::Polynomial;
+use servolab::simulate::{LoopOptions, Simulation, simulate_closed_loop};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 fn closed_loop(c: &mut Criterion) {
-    let plant = nominal::g1_zoh(0.04).unwrap();
-    let reference = build_trajectory(&TrajectorySpec::seed_reference())
+    let plant = brief::g1_zoh(0.04).unwrap();
+    let reference = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
         .unwrap()
         .position_counts;
     let lead = Controller::Lead {
@@ -26,17 +27,23 @@ fn closed_loop(c: &mut Criterion) {
         k: 0.004,
     };
     let options = LoopOptions::default();
+    let sampled = SampledController::on(lead, plant.time_base());
     c.bench_function("closed_loop_126_lead_zoh_g1", |b| {
-        b.iter(|| simulate_closed_loop(black_box(&plant), black_box(&lead), &reference, &options))
+        b.iter(|| {
+            simulate_closed_loop(black_box(&plant), black_box(&sampled), &reference, &options)
+        })
     });
-    let kernel = LoopKernel::new(&plant, &lead, &options).unwrap();
+    let simulation = Simulation::new(&plant, &lead, &options).unwrap();
     c.bench_function("closed_loop_126_prepared_kernel", |b| {
-        b.iter(|| black_box(&kernel).run(black_box(&reference)))
+        b.iter(|| black_box(&simulation).run(black_box(&reference)))
+    });
+    c.bench_function("closed_loop_126_prepared_figures_only", |b| {
+        b.iter(|| black_box(&simulation).figures(black_box(&reference)))
     });
 }
 
 fn frequency(c: &mut Criterion) {
-    let plant = nominal::g1_zoh(0.04).unwrap();
+    let plant = brief::g1_zoh(0.04).unwrap();
     let lead = Controller::Lead {
         a: -0.6,
         b: -0.92,
@@ -52,7 +59,7 @@ fn frequency(c: &mut Criterion) {
         b.iter(|| frequency_response(black_box(&loop_gain), black_box(&grid)))
     });
     // The same with each instruction set the processor has (identical numbers; speed only).
-    for &set in servolab::design::batch::available_instruction_sets() {
+    for &set in servolab::simulate::batch::available_instruction_sets() {
         c.bench_function(
             &format!("frequency_response_1000_points_lead_g1_{set:?}"),
             |b| {

@@ -10,12 +10,12 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use servolab::closed_loop::LoopOptions;
+use servolab::brief;
 use servolab::controller::ControllerKind;
-use servolab::design::batch::{
+use servolab::simulate::LoopOptions;
+use servolab::simulate::batch::{
     BatchEvaluator, Figures, available_instruction_sets, instruction_set,
 };
-use servolab::nominal;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 /// `count` leads on a deterministic lattice of the box a ∈ [−0.9, −0.3], b ∈ [−0.98, −0.8],
@@ -32,8 +32,8 @@ fn lead_rows(count: usize) -> Vec<f64> {
 }
 
 fn batch(c: &mut Criterion) {
-    let plant = nominal::g1_zoh(0.04).unwrap();
-    let reference = build_trajectory(&TrajectorySpec::seed_reference())
+    let plant = brief::g1_zoh(0.04).unwrap();
+    let reference = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
         .unwrap()
         .position_counts;
     let batch = BatchEvaluator::new(

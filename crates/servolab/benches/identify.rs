@@ -25,7 +25,7 @@ const T: f64 = 0.04;
 fn g2() -> TransferFunction<servolab::lti::Discrete> {
     let wr = 2.0 * std::f64::consts::PI * 7.5;
     let mode = TransferFunction::continuous(&[wr * wr], &[1.0, 2.0 * 0.03 * wr, wr * wr]).unwrap();
-    let g = servolab::nominal::g1().series(&mode).unwrap();
+    let g = servolab::brief::g1().series(&mode).unwrap();
     discretize(&g, T, Discretization::ZeroOrderHold).unwrap()
 }
 

@@ -15,7 +15,7 @@ use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 fn lab(c: &mut Criterion) {
     let rig = RigParameters::default();
-    let reference = build_trajectory(&TrajectorySpec::seed_reference())
+    let reference = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
         .unwrap()
         .position_counts;
     let lead = Controller::Lead {
@@ -24,6 +24,7 @@ fn lab(c: &mut Criterion) {
         k: 0.004,
     };
     let options = EvaluationOptions::default();
+    let lead = servolab::controller::SampledController::on(lead, servolab::brief::time_base());
     c.bench_function("lab_evaluation_126_lead_default_rig", |b| {
         b.iter(|| evaluate_on_rig(black_box(&rig), black_box(&lead), &reference, &options))
     });

@@ -9,10 +9,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use servolab::closed_loop::LoopOptions;
 use servolab::controller::ControllerKind;
 use servolab::design::tune::{Silent, TuneOptions, tune};
 use servolab::pipeline::{Progress, RunConfig, run_pipeline};
+use servolab::simulate::LoopOptions;
 
 struct Quiet;
 impl Progress for Quiet {

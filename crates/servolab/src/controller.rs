@@ -41,6 +41,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::lti::{Discrete, TransferFunction};
 use crate::poly::Polynomial;
+use crate::simulate::Lane;
 
 /// The controller forms.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -396,24 +397,28 @@ impl Controller {
         }
     }
 
-    /// Monic numerator and denominator of D(z)/K, descending.
-    fn monic_parts(&self) -> (Vec<f64>, Vec<f64>) {
+    /// The parameter values, in the order of [`ControllerKind::parameter_names`].
+    fn values(&self) -> ([f64; 4], usize) {
         match *self {
-            Controller::P { .. } => (vec![1.0], vec![1.0]),
-            Controller::Pi { b, .. } => (vec![1.0, b], vec![1.0, -1.0]),
-            Controller::Lead { a, b, .. } => (vec![1.0, b], vec![1.0, a]),
-            Controller::Pd { b, .. } => (vec![1.0, b], vec![1.0, 0.0]),
-            Controller::Pid { b1, b2, .. } => (vec![1.0, b1, b2], vec![1.0, -1.0, 0.0]),
-            Controller::PidLead { a, b1, b2, .. } => (vec![1.0, b1, b2], vec![1.0, a - 1.0, -a]),
+            Controller::P { k } => ([k, 0.0, 0.0, 0.0], 1),
+            Controller::Pi { b, k } | Controller::Pd { b, k } => ([b, k, 0.0, 0.0], 2),
+            Controller::Lead { a, b, k } => ([a, b, k, 0.0], 3),
+            Controller::Pid { b1, b2, k } => ([b1, b2, k, 0.0], 3),
+            Controller::PidLead { a, b1, b2, k } => ([a, b1, b2, k], 4),
         }
     }
 
-    /// D(z) at sample time `sample_time_s`.
+    /// D(z) at sample time `sample_time_s`: the coefficients of the difference equation read
+    /// in descending powers of z (every form is biproper, so C and F have one length).
+    ///
+    /// # Errors
+    /// An invalid sample time ([`Error::InvalidSampleTime`]) or non-finite parameters.
     pub fn transfer_function(&self, sample_time_s: f64) -> Result<TransferFunction<Discrete>> {
-        let (num, den) = self.monic_parts();
+        let (values, n) = self.values();
+        let (f, c, len) = lag_coefficients(self.kind(), &values[..n]);
         TransferFunction::new(
-            Polynomial::from_descending(&num).scale(self.gain()),
-            Polynomial::from_descending(&den),
+            Polynomial::from_descending(&c[..len]),
+            Polynomial::from_descending(&f[..len]),
             Discrete::new(sample_time_s)?,
         )
     }
@@ -428,16 +433,11 @@ impl Controller {
 
     /// The difference equation v(k) = Σ bᵢ e(k − i) − Σ aᵢ v(k − i).
     pub fn difference_equation(&self) -> DifferenceEquation {
-        let (num, den) = self.monic_parts();
-        let k = self.gain();
-        let delay = den.len() - num.len();
-        let mut b = vec![0.0; den.len()];
-        for (i, c) in num.iter().enumerate() {
-            b[i + delay] = k * c;
-        }
+        let (values, n) = self.values();
+        let (f, c, len) = lag_coefficients(self.kind(), &values[..n]);
         DifferenceEquation {
-            b,
-            a: den[1..].to_vec(),
+            b: c[..len].to_vec(),
+            a: f[1..len].to_vec(),
         }
     }
 
@@ -480,6 +480,107 @@ impl Controller {
             }
             Controller::Lead { .. } => None,
         })
+    }
+}
+
+/// F = [1, f₁, …] and C = [c₀, c₁, …] of the difference equation of a controller of `kind`
+/// with parameters `p` (in the order of [`ControllerKind::parameter_names`]), for one controller
+/// (`f64`) or lane by lane for many (the batch evaluator): the forms of the module doc written
+/// once. The monic D(z)/K gives F; its numerator scaled by K, delayed to the denominator's degree,
+/// gives C. Returns F, C and their length (the first `len` entries are used).
+#[inline(always)]
+pub(crate) fn lag_coefficients<L: Lane>(kind: ControllerKind, p: &[L]) -> ([L; 3], [L; 3], usize) {
+    let (one, zero) = (L::splat(1.0), L::splat(0.0));
+    let (num, den, num_len, den_len): ([L; 3], [L; 3], usize, usize) = match kind {
+        ControllerKind::P => ([one, zero, zero], [one, zero, zero], 1, 1),
+        ControllerKind::Pi => ([one, p[0], zero], [one, L::splat(-1.0), zero], 2, 2),
+        ControllerKind::Lead => ([one, p[1], zero], [one, p[0], zero], 2, 2),
+        ControllerKind::Pd => ([one, p[0], zero], [one, L::splat(0.0), zero], 2, 2),
+        ControllerKind::Pid => (
+            [one, p[0], p[1]],
+            [one, L::splat(-1.0), L::splat(0.0)],
+            3,
+            3,
+        ),
+        ControllerKind::PidLead => (
+            [one, p[1], p[2]],
+            [one, p[0].sub(one), p[0].mul(L::splat(-1.0))],
+            3,
+            3,
+        ),
+    };
+    let k = p[p.len() - 1];
+    let delay = den_len - num_len;
+    let mut c_q = [zero; 3];
+    for (i, c) in num.iter().enumerate().take(num_len) {
+        c_q[i + delay] = k.mul(*c);
+    }
+    (den, c_q, den_len)
+}
+
+/// A controller with its time base: D(z) as a discrete system, the form and parameters of a
+/// [`Controller`] at a sample time T (as a discrete transfer function carries its T). Running it
+/// against a plant or a rig of another T is refused ([`Error::TimeBaseMismatch`]).
+///
+/// ```
+/// use servolab::controller::{Controller, SampledController};
+/// let d = SampledController::new(Controller::Pd { b: -0.9, k: 0.02 }, 0.04).unwrap();
+/// assert_eq!(d.sample_time_s(), 0.04);
+/// assert!(SampledController::new(Controller::P { k: 1.0 }, 0.0).is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SampledController {
+    controller: Controller,
+    time_base: Discrete,
+}
+
+impl SampledController {
+    /// `controller` at `sample_time_s`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSampleTime`] for a sample time that is not finite and above zero.
+    pub fn new(controller: Controller, sample_time_s: f64) -> Result<Self> {
+        Ok(SampledController {
+            controller,
+            time_base: Discrete::new(sample_time_s)?,
+        })
+    }
+
+    /// `controller` on `time_base`.
+    pub fn on(controller: Controller, time_base: Discrete) -> Self {
+        SampledController {
+            controller,
+            time_base,
+        }
+    }
+
+    /// The form and its parameters.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The time base.
+    pub fn time_base(&self) -> Discrete {
+        self.time_base
+    }
+
+    /// The sample time T, seconds.
+    pub fn sample_time_s(&self) -> f64 {
+        self.time_base.sample_time_s()
+    }
+
+    /// D(z) on its time base.
+    ///
+    /// # Errors
+    /// Non-finite parameters.
+    pub fn transfer_function(&self) -> Result<TransferFunction<Discrete>> {
+        self.controller.transfer_function(self.sample_time_s())
+    }
+}
+
+impl fmt::Display for SampledController {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} [T = {} s]", self.controller, self.sample_time_s())
     }
 }
 

@@ -74,6 +74,22 @@ pub enum Error {
         right_s: f64,
     },
 
+    /// Two things that must run on one time base do not (a controller and a plant or rig, a
+    /// reference and a loop).
+    #[error("{this} runs at T = {this_s} s but {that} at T = {that_s} s; {advice}")]
+    TimeBaseMismatch {
+        /// The first thing.
+        this: String,
+        /// Its sample time, seconds.
+        this_s: f64,
+        /// The second thing.
+        that: String,
+        /// Its sample time, seconds.
+        that_s: f64,
+        /// What to do.
+        advice: String,
+    },
+
     /// A frequency response was asked for exactly at a pole.
     #[error(
         "the frequency response is infinite at {omega_rad_s} rad/s (a pole lies on the \

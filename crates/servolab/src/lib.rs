@@ -27,8 +27,8 @@
 //!
 //! ```
 //! use servolab::{closed_loop, controller::Controller, nominal, trajectory};
-//! let plant = nominal::g1_zoh(0.04).unwrap(); // ZOH of 6450/(s(s+0.4))
-//! let r = trajectory::build_trajectory(&trajectory::TrajectorySpec::seed_reference()).unwrap();
+//! let plant = brief::g1_zoh(0.04).unwrap(); // ZOH of 6450/(s(s+0.4))
+//! let r = trajectory::build_trajectory(&trajectory::TrajectorySpec::brief()).unwrap();
 //! let lead = Controller::Lead { a: -0.6, b: -0.92, k: 0.004 };
 //! let run = closed_loop::simulate_closed_loop(&plant, &lead, &r.position_counts,
 //!     &closed_loop::LoopOptions::default()).unwrap();
@@ -42,20 +42,21 @@
 
 #![warn(missing_docs)]
 
-pub mod closed_loop;
+pub mod brief;
 pub mod controller;
 pub mod data;
 pub mod design;
 pub mod error;
+pub mod feedback;
 pub mod identify;
 pub mod lab;
 pub mod lti;
 pub mod model_file;
-pub mod nominal;
 pub mod output;
 pub mod pipeline;
 pub mod poly;
 mod simd;
+pub mod simulate;
 pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -24,7 +24,7 @@
 //!
 //! ```
 //! use servolab::model_file::ModelFile;
-//! let g = servolab::nominal::g1_zoh(0.04).unwrap();
+//! let g = servolab::brief::g1_zoh(0.04).unwrap();
 //! let text = ModelFile::new("nominal G1", g.clone(), None).unwrap().to_json();
 //! assert_eq!(ModelFile::from_json(&text).unwrap().plant, g);
 //! assert!(ModelFile::from_json(r#"{"format": "servolab-design", "version": 1}"#).is_err());
@@ -173,7 +173,7 @@ mod tests {
 
     #[test]
     fn wrong_kinds_and_bad_content_are_explained() {
-        let g = crate::nominal::g1_zoh(0.04).unwrap();
+        let g = crate::brief::g1_zoh(0.04).unwrap();
         let good = ModelFile::new("g1", g, None).unwrap().to_json();
         assert!(matches!(
             ModelFile::from_json("{}"),

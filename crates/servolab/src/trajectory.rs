@@ -3,17 +3,19 @@
 //! Each move from rᵢ to r_f in t_f seconds is the cubic of DOMAIN.md,
 //! r(t) = a₀ + a₁t + a₂t² + a₃t³ with a₀ = rᵢ, a₁ = 0, a₂ = 3(r_f − rᵢ)/t_f², a₃ = −2(r_f − rᵢ)/t_f³,
 //! so velocity is zero at both ends and the peak velocity, at mid-move, is 1.5 (r_f − rᵢ)/t_f.
-//! A hold keeps the position. Every segment is sampled at k·T including both ends, and the
-//! duplicate sample at each junction is deleted (the junction keeps the earlier segment's
-//! values, so its acceleration is the earlier segment's final one). Segment durations must be
-//! whole multiples of T.
+//! A hold keeps the position. A specification has no sample time of its own: it is sampled on
+//! the loop's time base (the data's or the model's T), at k·T including both ends of every
+//! segment, and the duplicate sample at each junction is deleted (the junction keeps the earlier
+//! segment's values, so its acceleration is the earlier segment's final one). Segment durations
+//! must be whole multiples of T.
 //!
-//! The default, [`TrajectorySpec::seed_reference`], is the brief's 126-point reference:
-//! 0 → 1000 counts in 1 s, 1000 → −1000 in 2 s, −1000 → 0 in 1 s, hold 1 s, at T = 0.04 s.
+//! The default, [`TrajectorySpec::brief`], is the brief's reference: 0 → 1000 counts in 1 s,
+//! 1000 → −1000 in 2 s, −1000 → 0 in 1 s, hold 1 s; 126 points at T = 0.04 s.
 //!
 //! ```
+//! use servolab::lti::Discrete;
 //! use servolab::trajectory::{build_trajectory, TrajectorySpec};
-//! let r = build_trajectory(&TrajectorySpec::seed_reference()).unwrap();
+//! let r = build_trajectory(&TrajectorySpec::brief(), Discrete::new(0.04).unwrap()).unwrap();
 //! assert_eq!(r.len(), 126);
 //! assert_eq!(r.position_counts[25], 1000.0);
 //! assert!((r.peak_velocity_counts_per_s() - 1500.0).abs() < 1e-9);
@@ -21,7 +23,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::brief;
 use crate::error::{Error, Result};
+use crate::lti::Discrete;
 
 /// One piece of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -41,54 +45,49 @@ pub enum Segment {
     },
 }
 
-/// A trajectory to build: start position, segments and sample period.
+/// A trajectory to build: start position and segments (sampled on a time base by
+/// [`build_trajectory`]). Every key is optional in a file: a missing one is the brief's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct TrajectorySpec {
     /// Initial position, counts.
     pub start_counts: f64,
     /// The segments, in order.
     pub segments: Vec<Segment>,
-    /// Sample period, seconds.
-    pub sample_time_s: f64,
 }
 
 impl TrajectorySpec {
-    /// The brief's reference: ±1000-count cubic moves (1 s, 2 s, 1 s) and a 1 s hold at 25 Hz.
-    pub fn seed_reference() -> Self {
+    /// The brief's reference ([`brief::REFERENCE_START_COUNTS`], [`brief::REFERENCE_MOVES`]):
+    /// ±1000-count cubic moves (1 s, 2 s, 1 s) and a 1 s hold.
+    pub fn brief() -> Self {
+        let segments = brief::REFERENCE_MOVES
+            .iter()
+            .map(|&(to_counts, duration_s)| match to_counts {
+                Some(to_counts) => Segment::Move {
+                    to_counts,
+                    duration_s,
+                },
+                None => Segment::Hold { duration_s },
+            })
+            .collect();
         TrajectorySpec {
-            start_counts: 0.0,
-            segments: vec![
-                Segment::Move {
-                    to_counts: 1000.0,
-                    duration_s: 1.0,
-                },
-                Segment::Move {
-                    to_counts: -1000.0,
-                    duration_s: 2.0,
-                },
-                Segment::Move {
-                    to_counts: 0.0,
-                    duration_s: 1.0,
-                },
-                Segment::Hold { duration_s: 1.0 },
-            ],
-            sample_time_s: 0.04,
+            start_counts: brief::REFERENCE_START_COUNTS,
+            segments,
         }
     }
 }
 
 impl Default for TrajectorySpec {
     fn default() -> Self {
-        Self::seed_reference()
+        Self::brief()
     }
 }
 
 /// A sampled reference trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
-    /// Sample period, seconds.
-    pub sample_time_s: f64,
+    /// The time base it was sampled on.
+    pub time_base: Discrete,
     /// Sample instants k·T, seconds.
     pub time_s: Vec<f64>,
     /// Position r(k), counts.
@@ -100,6 +99,11 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// The sample period T, seconds.
+    pub fn sample_time_s(&self) -> f64 {
+        self.time_base.sample_time_s()
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.position_counts.len()
@@ -118,12 +122,13 @@ impl Trajectory {
     }
 }
 
-/// Samples a trajectory specification.
-pub fn build_trajectory(spec: &TrajectorySpec) -> Result<Trajectory> {
-    let t = spec.sample_time_s;
-    if !(t.is_finite() && t > 0.0) {
-        return Err(Error::InvalidSampleTime { sample_time_s: t });
-    }
+/// Samples a trajectory specification on `time_base`.
+///
+/// # Errors
+/// [`Error::InvalidTrajectory`] for a non-finite position, no segments, or a duration that is
+/// not a whole multiple of T (the message names the segment).
+pub fn build_trajectory(spec: &TrajectorySpec, time_base: Discrete) -> Result<Trajectory> {
+    let t = time_base.sample_time_s();
     if !spec.start_counts.is_finite() {
         return Err(invalid("the start position must be finite"));
     }
@@ -131,7 +136,7 @@ pub fn build_trajectory(spec: &TrajectorySpec) -> Result<Trajectory> {
         return Err(invalid("a trajectory needs at least one move or hold"));
     }
     let mut out = Trajectory {
-        sample_time_s: t,
+        time_base,
         time_s: vec![0.0],
         position_counts: vec![spec.start_counts],
         velocity_counts_per_s: vec![0.0],
@@ -154,7 +159,7 @@ pub fn build_trajectory(spec: &TrajectorySpec) -> Result<Trajectory> {
         }
         let steps = whole_steps(duration, t).ok_or_else(|| {
             invalid(&format!(
-                "segment {}: duration {duration} s is not a positive whole multiple of T = {t} s",
+                "segment {}: duration {duration:.6} s is not a positive whole multiple of T = {t} s",
                 index + 1
             ))
         })?;
@@ -207,9 +212,13 @@ fn invalid(reason: &str) -> Error {
 mod tests {
     use super::*;
 
+    fn t(sample_time_s: f64) -> Discrete {
+        Discrete::new(sample_time_s).unwrap()
+    }
+
     #[test]
-    fn seed_reference_shape() {
-        let r = build_trajectory(&TrajectorySpec::seed_reference()).unwrap();
+    fn brief_reference_shape() {
+        let r = build_trajectory(&TrajectorySpec::brief(), t(0.04)).unwrap();
         assert_eq!(r.len(), 126);
         assert_eq!(r.time_s[125], 125.0 * 0.04);
         // Junctions: 1000 at 1 s, -1000 at 3 s, 0 at 4 s and 5 s.
@@ -241,9 +250,8 @@ mod tests {
                 to_counts: 1000.0,
                 duration_s: 1.0,
             }],
-            sample_time_s: 0.1,
         };
-        let r = build_trajectory(&spec).unwrap();
+        let r = build_trajectory(&spec, t(0.1)).unwrap();
         for (k, p) in r.position_counts.iter().enumerate() {
             let t = k as f64 * 0.1;
             assert!((p - (3000.0 * t * t - 2000.0 * t * t * t)).abs() < 1e-9);
@@ -253,23 +261,21 @@ mod tests {
 
     #[test]
     fn bad_specs_are_explained() {
-        let mut spec = TrajectorySpec::seed_reference();
+        let mut spec = TrajectorySpec::brief();
         spec.segments[1] = Segment::Move {
             to_counts: 0.0,
             duration_s: 1.01,
         };
-        let e = build_trajectory(&spec).unwrap_err();
+        let e = build_trajectory(&spec, t(0.04)).unwrap_err();
         assert!(e.to_string().contains("segment 2"), "{e}");
         spec.segments.clear();
-        assert!(build_trajectory(&spec).is_err());
-        let mut spec = TrajectorySpec::seed_reference();
-        spec.sample_time_s = 0.0;
-        assert!(matches!(
-            build_trajectory(&spec),
-            Err(Error::InvalidSampleTime { .. })
-        ));
-        let mut spec = TrajectorySpec::seed_reference();
+        assert!(build_trajectory(&spec, t(0.04)).is_err());
+        let mut spec = TrajectorySpec::brief();
         spec.start_counts = f64::NAN;
-        assert!(build_trajectory(&spec).is_err());
+        assert!(build_trajectory(&spec, t(0.04)).is_err());
+        // The same specification on another time base: 251 points at 0.02 s.
+        let fine = build_trajectory(&TrajectorySpec::brief(), t(0.02)).unwrap();
+        assert_eq!(fine.len(), 251);
+        assert_eq!(fine.position_counts[50], 1000.0);
     }
 }

@@ -13,7 +13,7 @@ const ORACLE: &str = include_str!("fixtures/root_locus_lead_oracle.json");
 #[test]
 fn critical_gain_and_damping_gains_match_python_control() {
     let oracle: serde_json::Value = serde_json::from_str(ORACLE).unwrap();
-    let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+    let plant = servolab::brief::g1_zoh(0.04).unwrap();
     let shape = Controller::Lead {
         a: -0.6,
         b: -0.92,

@@ -5,15 +5,23 @@
 //! peak |v| ≤ 4 V. Candidate counts are kept small for debug builds; `servolab design lead --tune`
 //! runs the default 2²⁰.
 
-use servolab::closed_loop::LoopOptions;
 use servolab::controller::ControllerKind;
-use servolab::design::batch::{BatchEvaluator, Figures};
 use servolab::design::tune::{Bound, Constraints, ParameterBox, Scale, Silent, TuneOptions, tune};
+use servolab::simulate::LoopOptions;
+use servolab::simulate::batch::{BatchEvaluator, Figures};
+
+/// `c` on the brief's time base.
+fn at(c: servolab::controller::Controller) -> servolab::controller::SampledController {
+    servolab::controller::SampledController::on(c, servolab::brief::time_base())
+}
 
 fn reference() -> Vec<f64> {
-    servolab::trajectory::build_trajectory(&servolab::trajectory::TrajectorySpec::seed_reference())
-        .unwrap()
-        .position_counts
+    servolab::trajectory::build_trajectory(
+        &servolab::trajectory::TrajectorySpec::brief(),
+        servolab::brief::time_base(),
+    )
+    .unwrap()
+    .position_counts
 }
 
 /// The brute-force grid's best RMS among stable designs with peak |v| ≤ 4 V.
@@ -52,7 +60,7 @@ fn grid_best(plant: &servolab::lti::TransferFunction<servolab::lti::Discrete>, r
 
 #[test]
 fn tuned_lead_is_at_least_as_good_as_brute_force() {
-    let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+    let plant = servolab::brief::g1_zoh(0.04).unwrap();
     let r = reference();
     let best_grid = grid_best(&plant, &r);
     assert!((best_grid - 18.6).abs() < 0.1, "grid best {best_grid}");
@@ -116,9 +124,9 @@ fn tuned_lead_is_at_least_as_good_as_brute_force() {
         s.rms_error_counts
     );
     // The reported figures are the single-run simulator's.
-    let run = servolab::closed_loop::simulate_closed_loop(
+    let run = servolab::simulate::simulate_closed_loop(
         &plant,
-        &result.best,
+        &at(result.best),
         &r,
         &LoopOptions::default(),
     )
@@ -140,7 +148,7 @@ fn tuned_lead_is_at_least_as_good_as_brute_force() {
 
 #[test]
 fn unstable_start_and_bad_bounds_are_refused() {
-    let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+    let plant = servolab::brief::g1_zoh(0.04).unwrap();
     let r = reference();
     let options = TuneOptions {
         candidates: 64,
@@ -164,7 +172,7 @@ fn unstable_start_and_bad_bounds_are_refused() {
 /// the gain back-off of a start that misses a margin (at most 5 % in K; the RMS bound allows 2 %).
 #[test]
 fn warm_start_from_a_smaller_form() {
-    let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+    let plant = servolab::brief::g1_zoh(0.04).unwrap();
     let r = reference();
     let loop_options = LoopOptions::default();
     let lead_options = TuneOptions {

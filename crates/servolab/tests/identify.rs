@@ -23,14 +23,14 @@ use servolab::lti::{Discrete, TransferFunction};
 const T: f64 = 0.04;
 
 fn g1() -> TransferFunction<Discrete> {
-    servolab::nominal::g1_zoh(T).unwrap()
+    servolab::brief::g1_zoh(T).unwrap()
 }
 
 fn g2() -> TransferFunction<Discrete> {
     let wr = 2.0 * std::f64::consts::PI * 7.5;
     let mode = TransferFunction::continuous(&[wr * wr], &[1.0, 2.0 * 0.03 * wr, wr * wr]).unwrap();
     discretize(
-        &servolab::nominal::g1().series(&mode).unwrap(),
+        &servolab::brief::g1().series(&mode).unwrap(),
         T,
         Discretization::ZeroOrderHold,
     )

@@ -3,17 +3,22 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use servolab::closed_loop::{LoopOptions, simulate_closed_loop};
 use servolab::controller::Controller;
 use servolab::lab::dynamics::{Motion, Rig, linear_model, linear_model_zoh, simulate_open_loop};
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::experiment::{ExperimentDesign, run_experiments, run_lab_experiments};
 use servolab::lab::rig::{CurrentLoop, EncoderReading, RigParameters, StructuralModeModel};
 use servolab::lti::time_response::forced_response;
+use servolab::simulate::{LoopOptions, simulate_closed_loop};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
+/// `c` on the brief's time base.
+fn at(c: servolab::controller::Controller) -> servolab::controller::SampledController {
+    servolab::controller::SampledController::on(c, servolab::brief::time_base())
+}
+
 fn reference() -> Vec<f64> {
-    build_trajectory(&TrajectorySpec::seed_reference())
+    build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
         .unwrap()
         .position_counts
 }
@@ -241,9 +246,9 @@ fn lab_evaluation_on_the_linearized_rig_is_the_linear_simulation() {
             k: 0.03,
         },
     ] {
-        let lab = evaluate_on_rig(&p, &c, &r, &EvaluationOptions::default()).unwrap();
+        let lab = evaluate_on_rig(&p, &at(c), &r, &EvaluationOptions::default()).unwrap();
         let plant = linear_model_zoh(&p).unwrap();
-        let sim = simulate_closed_loop(&plant, &c, &r, &LoopOptions::default()).unwrap();
+        let sim = simulate_closed_loop(&plant, &at(c), &r, &LoopOptions::default()).unwrap();
         let m = sim.metrics.unwrap();
         let peak = 1000.0;
         assert!(
@@ -286,8 +291,8 @@ fn halving_the_integration_step_changes_little() {
             let d = max_abs_difference(x.output_counts(), y.output_counts());
             assert!(d < 1e-4, "{}: {d} counts", x.name());
         }
-        let a = evaluate_on_rig(&coarse, &brief_lead(), &r, &options).unwrap();
-        let b = evaluate_on_rig(&fine, &brief_lead(), &r, &options).unwrap();
+        let a = evaluate_on_rig(&coarse, &at(brief_lead()), &r, &options).unwrap();
+        let b = evaluate_on_rig(&fine, &at(brief_lead()), &r, &options).unwrap();
         let d = max_abs_difference(&a.samples.output_counts, &b.samples.output_counts);
         assert!(d < 1e-5, "closed loop: {d} counts");
     }
@@ -366,7 +371,7 @@ fn the_brief_lead_on_the_rig_ends_inside_the_friction_dead_band() {
     let p = RigParameters::default();
     let lab = evaluate_on_rig(
         &p,
-        &brief_lead(),
+        &at(brief_lead()),
         &reference(),
         &EvaluationOptions::default(),
     )

@@ -6,13 +6,18 @@
 
 use num_complex::Complex64;
 use serde_json::Value;
-use servolab::closed_loop::{LoopOptions, Outcome, simulate_closed_loop};
 use servolab::controller::Controller;
 use servolab::lti::TransferFunction;
 use servolab::lti::discretize::{Discretization, discretize};
 use servolab::lti::frequency::frequency_response;
 use servolab::lti::margins::margins;
+use servolab::simulate::{LoopOptions, Outcome, simulate_closed_loop};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
+
+/// `c` on the brief's time base.
+fn at(c: servolab::controller::Controller) -> servolab::controller::SampledController {
+    servolab::controller::SampledController::on(c, servolab::brief::time_base())
+}
 
 fn fixture() -> Value {
     let text = include_str!("fixtures/oracles/foundation.json");
@@ -186,7 +191,7 @@ fn frequency_response_matches_scipy() {
     let loop_gain = lead
         .transfer_function(0.04)
         .unwrap()
-        .series(&servolab::nominal::g1_zoh(0.04).unwrap())
+        .series(&servolab::brief::g1_zoh(0.04).unwrap())
         .unwrap();
     let w = floats(&fr["omega_rad_s"]);
     let r = frequency_response(&loop_gain, &w).unwrap();
@@ -216,13 +221,8 @@ fn frequency_response_matches_scipy() {
 #[test]
 fn brief_loop_matches_independent_transcription() {
     let f = fixture();
-    let plant = discretize(
-        &servolab::nominal::g1(),
-        0.04,
-        Discretization::ZeroOrderHold,
-    )
-    .unwrap();
-    let r = build_trajectory(&TrajectorySpec::seed_reference()).unwrap();
+    let plant = discretize(&servolab::brief::g1(), 0.04, Discretization::ZeroOrderHold).unwrap();
+    let r = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
     for case in f["brief_loop"].as_array().unwrap() {
         let c: Controller = serde_json::from_value(case["controller"].clone()).unwrap();
         let limit = case["limit_v"].as_f64().unwrap();
@@ -230,7 +230,7 @@ fn brief_loop_matches_independent_transcription() {
             command_limit_v: limit,
             ..LoopOptions::default()
         };
-        let run = simulate_closed_loop(&plant, &c, &r.position_counts, &options).unwrap();
+        let run = simulate_closed_loop(&plant, &at(c), &r.position_counts, &options).unwrap();
         assert_eq!(run.outcome, Outcome::Completed);
         let m = run.metrics.unwrap();
         assert_close(
@@ -265,11 +265,11 @@ fn brief_loop_matches_independent_transcription() {
     let dlsim = f["dlsim_rms_error_counts"].as_f64().unwrap();
     let run = simulate_closed_loop(
         &plant,
-        &Controller::Lead {
+        &at(Controller::Lead {
             a: -0.6,
             b: -0.92,
             k: 0.004,
-        },
+        }),
         &r.position_counts,
         &LoopOptions::default(),
     )

@@ -4,10 +4,12 @@
 use num_complex::Complex64;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use servolab::closed_loop::{LoopKernel, LoopOptions, Outcome, simulate_direct};
 use servolab::controller::{Controller, ControllerKind};
+use servolab::feedback::Loop;
 use servolab::lti::margins::margins;
+use servolab::lti::time_response::forced_response;
 use servolab::lti::{Discrete, TransferFunction};
+use servolab::simulate::{LoopOptions, Outcome, Simulation};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 fn runner(cases: u32) -> TestRunner {
@@ -70,7 +72,7 @@ fn controller() -> impl Strategy<Value = Controller> {
 /// run has finite figures and a diverged one has none.
 #[test]
 fn loop_never_panics_and_never_hides_nan() {
-    let reference = build_trajectory(&TrajectorySpec::seed_reference())
+    let reference = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
         .unwrap()
         .position_counts;
     runner(600)
@@ -79,12 +81,11 @@ fn loop_never_panics_and_never_hides_nan() {
                 command_limit_v: limit,
                 ..LoopOptions::default()
             };
-            let kernel = LoopKernel::new(&g, &c, &options).unwrap();
-            let fast = kernel.run(&reference).unwrap();
-            let direct = simulate_direct(&kernel, &reference).unwrap();
+            let simulation = Simulation::new(&g, &c, &options).unwrap();
+            let fast = simulation.run(&reference).unwrap();
             prop_assert_eq!(
-                direct.metrics.is_some(),
-                direct.outcome == Outcome::Completed
+                (fast.outcome, fast.metrics),
+                simulation.figures(&reference).unwrap()
             );
             match (&fast.outcome, &fast.metrics) {
                 (Outcome::Completed, Some(m)) => {
@@ -102,14 +103,12 @@ fn loop_never_panics_and_never_hides_nan() {
         .unwrap();
 }
 
-/// The fast kernel agrees with the direct transcription of DOMAIN.md's loop to 1e-7 of the
-/// output scale where that is well posed: stable closed loops with the limit out of reach (the
-/// two summation orders then differ only by rounding). A saturating loop around an unstable
-/// controller can be chaotic (bounded bang-bang with a positive Lyapunov exponent), where any two
-/// correct summation orders part ways after a few dozen samples, so those are not compared.
+/// Where the loop is linear (stable closed loops with the limit out of reach) the kernel's
+/// output equals the forced response of the closed loop DG/(1 + DG) to r, an independent
+/// computation, to 1e-7 of the output scale.
 #[test]
-fn fast_kernel_equals_direct_form() {
-    let reference = build_trajectory(&TrajectorySpec::seed_reference())
+fn kernel_equals_the_closed_loop_transfer_function() {
+    let reference = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
         .unwrap()
         .position_counts;
     let compared = std::sync::atomic::AtomicUsize::new(0);
@@ -120,35 +119,21 @@ fn fast_kernel_equals_direct_form() {
     };
     runner(600)
         .run(&(plant(), controller()), |(g, c)| {
-            let stable = c
-                .transfer_function(0.04)
-                .and_then(|d| d.series(&g))
-                .and_then(|l| l.unity_feedback())
-                .and_then(|t| t.poles())
-                .map(|p| p.iter().all(|z| z.norm() < 1.0))
-                .unwrap_or(false);
-            if !stable {
+            let the_loop = Loop::at_plant_rate(&c, &g).unwrap();
+            if !the_loop.stability().is_ok_and(|s| s.stable) {
                 return Ok(());
             }
-            let kernel = LoopKernel::new(&g, &c, &options).unwrap();
-            let fast = kernel.run(&reference).unwrap();
-            let direct = simulate_direct(&kernel, &reference).unwrap();
-            prop_assert_eq!(fast.outcome, direct.outcome);
-            let scale = direct
-                .samples
-                .output_counts
-                .iter()
-                .fold(1.0f64, |m, y| m.max(y.abs()));
-            for (a, b) in fast
-                .samples
-                .output_counts
-                .iter()
-                .zip(&direct.samples.output_counts)
-            {
+            let run = Simulation::new(&g, &c, &options)
+                .unwrap()
+                .run(&reference)
+                .unwrap();
+            prop_assert_eq!(run.outcome, Outcome::Completed);
+            let closed = the_loop.closed_loop().unwrap();
+            let expected = forced_response(&closed, &reference).unwrap().output;
+            let scale = expected.iter().fold(1.0f64, |m, y| m.max(y.abs()));
+            for (a, b) in run.samples.output_counts.iter().zip(&expected) {
                 prop_assert!((a - b).abs() <= 1e-7 * scale, "{a} vs {b} (scale {scale})");
             }
-            let (fm, dm) = (fast.metrics.unwrap(), direct.metrics.unwrap());
-            prop_assert!((fm.rms_error_counts - dm.rms_error_counts).abs() <= 1e-7 * scale);
             compared.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             Ok(())
         })

@@ -18,13 +18,12 @@ struct Report<'a> {
 
 pub fn run(args: &BodeArgs) -> Result<()> {
     let plant = plant_from_args(&args.plant)?;
-    let controller = controller_from_args(&args.controller)?;
-    let loop_gain = controller
-        .transfer_function(plant.sample_time_s())?
-        .series(&plant)?;
-    let grid = default_grid(&loop_gain, args.points)?;
-    let response = frequency_response(&loop_gain, &grid)?;
-    let m = margins(&loop_gain)?;
+    let controller = controller_from_args(&args.controller, plant.time_base(), "the plant")?;
+    let the_loop = servolab::feedback::Loop::new(&controller, &plant)?;
+    let loop_gain = the_loop.loop_gain();
+    let grid = default_grid(loop_gain, args.points)?;
+    let response = frequency_response(loop_gain, &grid)?;
+    let m = margins(loop_gain)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(

@@ -5,19 +5,19 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
-use servolab::closed_loop::LoopOptions;
 use servolab::controller::{Controller, ControllerKind};
-use servolab::design::analytic::{AnalyticDesign, design};
+use servolab::design::analytic::AnalyticDesign;
 use servolab::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
-use servolab::design::evaluate::{DesignEvaluation, evaluate_design};
-use servolab::design::files::{DesignFile, DesignMethod, MFile};
+use servolab::design::evaluate::DesignEvaluation;
+use servolab::design::files::{DesignFile, MFile};
 use servolab::design::targets::PoleTarget;
-use servolab::design::tune::{
-    Constraints, ParameterBox, Robustness, Sampling, TuneOptions, TuneResult, tune,
-};
+use servolab::design::tune::{Constraints, ParameterBox, Robustness, Sampling, TuneOptions};
 use servolab::lti::{Discrete, TransferFunction};
 use servolab::model_file::ModelFile;
 use servolab::output::Overwrite;
+use servolab::pipeline::stages::{DesignInputs, design_by_placement, design_by_tuning};
+use servolab::pipeline::{DesignOutcome, TuningSummary};
+use servolab::simulate::LoopOptions;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{DesignArgs, RobustnessArg, SamplingArg};
@@ -36,7 +36,7 @@ struct DesignReport<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     analytic: Option<&'a AnalyticDesign>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    tuning: Option<&'a TuneResult>,
+    tuning: Option<&'a TuningSummary>,
     evaluation: &'a DesignEvaluation,
     files: [String; 2],
 }
@@ -56,60 +56,35 @@ fn design_into(args: &DesignArgs) -> Result<()> {
     let kind: ControllerKind = args.kind.parse()?;
     let plant = plant_from_args(&args.plant)?;
     let reference = reference_for(&plant)?;
-    let options = LoopOptions::default();
     let bandwidth = trajectory_bandwidth(
         &reference,
         plant.sample_time_s(),
         ContentFractions::default(),
     )?;
-    let m_name = MFile::file_name(&args.initials, kind)?;
-    let json_name = m_name.replace(".m", ".json");
-    let (m_path, json_path) = (
-        args.output_dir.join(&m_name),
-        args.output_dir.join(&json_name),
-    );
-    let overwrite = if args.force {
-        Overwrite::Replace
-    } else {
-        Overwrite::Refuse
+    let (m_path, json_path, overwrite) = output_paths(args, kind)?;
+    let wn = args
+        .wn
+        .unwrap_or(bandwidth.suggested_natural_frequency_rad_s);
+    let inputs = DesignInputs {
+        plant: &plant,
+        models: robust_models(args, &plant)?,
+        reference: &reference,
+        target: PoleTarget::new(args.zeta.unwrap_or(DEFAULT_ZETA), wn)?,
+        loop_options: LoopOptions::default(),
     };
-    if !args.force {
-        for path in [&m_path, &json_path] {
-            if path.exists() {
-                bail!(
-                    "{} exists; servolab will not overwrite it (pass --force to replace it)",
-                    path.display()
-                );
-            }
+    // The pipeline's design stage: the same placement and tuning as `servolab run`.
+    let outcome = if args.tune {
+        let options = tune_options(args, kind, &inputs)?;
+        let show = !args.json && std::io::stderr().is_terminal();
+        match design_by_tuning(&inputs, &options, &Bars::new(show, false))? {
+            Ok(outcome) => outcome,
+            Err(failure) => bail!("{}", failure.reason),
         }
-    }
-    let (controller, analytic, tuning, method, note) = if args.tune {
-        let result = run_tuning(args, kind, &plant, &reference, &options)?;
-        let note = format!(
-            "tuned: {} candidates ({:?} sampling, seed {}) + COBYLA; {} RMS over {} model(s)",
-            result.candidates_evaluated,
-            result.options.sampling,
-            result.options.seed,
-            match result.options.robustness {
-                Robustness::WorstCase => "worst-case",
-                Robustness::Mean => "mean",
-            },
-            result.best_score.rms_per_model_counts.len()
-        );
-        (result.best, None, Some(result), DesignMethod::Tuned, note)
     } else {
-        let wn = args
-            .wn
-            .unwrap_or(bandwidth.suggested_natural_frequency_rad_s);
-        let target = PoleTarget::new(args.zeta.unwrap_or(DEFAULT_ZETA), wn)?;
-        let d = design(&plant, kind, &target)?;
-        let note = format!(
-            "pole placement for zeta = {}, wn = {} rad/s: {}",
-            target.damping_ratio, target.natural_frequency_rad_s, d.rule
-        );
-        (d.controller, Some(d), None, DesignMethod::Analytic, note)
+        design_by_placement(&inputs, kind)?
     };
-    let evaluation = evaluate_design(&plant, &controller, &reference, &options)?;
+    let evaluation = &outcome.predicted;
+    let controller = evaluation.controller;
     let (Some(rms), Some(peak), Some(chatter)) = (
         evaluation.rms_error_counts,
         evaluation.peak_command_v,
@@ -126,10 +101,10 @@ fn design_into(args: &DesignArgs) -> Result<()> {
         .with_context(|| format!("cannot write {}", m_path.display()))?;
     DesignFile::new(
         controller,
-        method,
+        outcome.method,
         plant.clone(),
         (rms, peak, chatter),
-        note,
+        outcome.rule.clone(),
     )
     .write(&json_path, overwrite)
     .with_context(|| format!("cannot write {}", json_path.display()))?;
@@ -143,50 +118,79 @@ fn design_into(args: &DesignArgs) -> Result<()> {
             kind,
             controller: &controller,
             bandwidth: &bandwidth,
-            analytic: analytic.as_ref(),
-            tuning: tuning.as_ref(),
-            evaluation: &evaluation,
+            analytic: outcome.analytic.as_ref(),
+            tuning: outcome.tuning.as_ref(),
+            evaluation,
             files,
         };
         serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        print_text(
-            &mut out,
-            &evaluation,
-            analytic.as_ref(),
-            tuning.as_ref(),
-            &files,
-        )?;
+        print_text(&mut out, &outcome, &files)?;
     }
     Ok(())
 }
 
-/// The brief's reference at the plant's sample time.
-pub fn reference_for(plant: &TransferFunction<Discrete>) -> Result<Vec<f64>> {
-    let spec = TrajectorySpec {
-        sample_time_s: plant.sample_time_s(),
-        ..TrajectorySpec::seed_reference()
-    };
-    Ok(build_trajectory(&spec)
-        .context("cannot build the reference trajectory")?
-        .position_counts)
-}
-
-fn run_tuning(
+/// The `.m` and JSON paths in the output folder, and whether existing files may be replaced
+/// (an existing one without `--force` is an error before any work).
+fn output_paths(
     args: &DesignArgs,
     kind: ControllerKind,
+) -> Result<(std::path::PathBuf, std::path::PathBuf, Overwrite)> {
+    let m_name = MFile::file_name(&args.initials, kind)?;
+    let json_name = m_name.replace(".m", ".json");
+    let (m_path, json_path) = (
+        args.output_dir.join(&m_name),
+        args.output_dir.join(&json_name),
+    );
+    if !args.force {
+        for path in [&m_path, &json_path] {
+            if path.exists() {
+                bail!(
+                    "{} exists; servolab will not overwrite it (pass --force to replace it)",
+                    path.display()
+                );
+            }
+        }
+    }
+    let overwrite = if args.force {
+        Overwrite::Replace
+    } else {
+        Overwrite::Refuse
+    };
+    Ok((m_path, json_path, overwrite))
+}
+
+/// The brief's reference at the plant's sample time.
+pub fn reference_for(plant: &TransferFunction<Discrete>) -> Result<Vec<f64>> {
+    Ok(
+        build_trajectory(&TrajectorySpec::brief(), plant.time_base())
+            .context("cannot build the reference trajectory")?
+            .position_counts,
+    )
+}
+
+/// The plant and the `--robust-model` files: the tuner's model set.
+fn robust_models(
+    args: &DesignArgs,
     plant: &TransferFunction<Discrete>,
-    reference: &[f64],
-    loop_options: &LoopOptions,
-) -> Result<TuneResult> {
+) -> Result<Vec<TransferFunction<Discrete>>> {
     let mut models = vec![plant.clone()];
     for path in &args.robust_models {
         let file = ModelFile::read(path)
             .with_context(|| format!("cannot use {} as a robustness model", path.display()))?;
         models.push(file.plant);
     }
-    let mut options = TuneOptions::for_plant(kind, plant, reference)?;
+    Ok(models)
+}
+
+/// The tuner's options from the command line.
+fn tune_options(
+    args: &DesignArgs,
+    kind: ControllerKind,
+    inputs: &DesignInputs<'_>,
+) -> Result<TuneOptions> {
+    let mut options = TuneOptions::for_plant(kind, inputs.plant, inputs.reference)?;
     options.parameter_box = box_with_bounds(options.parameter_box, &args.bounds)?;
     options.candidates = args.candidates;
     options.seed = args.seed;
@@ -208,9 +212,7 @@ fn run_tuning(
     if let Some(path) = &args.start {
         options.starts = vec![start_from(path, kind)?];
     }
-    let show = !args.json && std::io::stderr().is_terminal();
-    let progress = Bars::new(show, false);
-    Ok(tune(&models, reference, loop_options, &options, &progress)?)
+    Ok(options)
 }
 
 fn start_from(path: &Path, kind: ControllerKind) -> Result<Controller> {
@@ -245,13 +247,8 @@ fn box_with_bounds(default: ParameterBox, bounds: &[(String, f64, f64)]) -> Resu
     Ok(ParameterBox::new(kind, out)?)
 }
 
-fn print_text(
-    out: &mut impl Write,
-    e: &DesignEvaluation,
-    analytic: Option<&AnalyticDesign>,
-    tuning: Option<&TuneResult>,
-    files: &[String; 2],
-) -> Result<()> {
+fn print_text(out: &mut impl Write, outcome: &DesignOutcome, files: &[String; 2]) -> Result<()> {
+    let e = &outcome.predicted;
     writeln!(out, "controller  {}", e.controller)?;
     writeln!(out, "            D(z) = {}", e.controller_transfer_function)?;
     if let Some(g) = e.parallel_gains {
@@ -261,7 +258,7 @@ fn print_text(
             g.kp, g.ki_per_s, g.kd_s
         )?;
     }
-    if let Some(a) = analytic {
+    if let Some(a) = &outcome.analytic {
         writeln!(
             out,
             "target      zeta = {}, wn = {:.4} rad/s -> z = {:.6} {:+.6}j",
@@ -272,14 +269,14 @@ fn print_text(
         )?;
         writeln!(out, "rule        {}", a.rule)?;
     }
-    if let Some(t) = tuning {
+    if let Some(t) = &outcome.tuning {
         writeln!(
             out,
             "tuning      {} candidates, {} passed the cheap checks, {} local evaluations; global best {:.4} counts",
             t.candidates_evaluated,
             t.candidates_passing_cheap_checks,
             t.local_evaluations,
-            t.global_best_score.rms_error_counts
+            t.global_best_rms_error_counts
         )?;
         writeln!(
             out,

@@ -122,7 +122,23 @@ fn grade(
             });
         }
     };
-    let lab = evaluate_on_rig(rig, &file.controller, reference, options)
+    let rig_time_base = servolab::lti::Discrete::new(rig.timing.sample_time_s)?;
+    let sampled = match super::simulate::controller_from_file(path, rig_time_base, "the rig") {
+        Ok(sampled) => sampled,
+        Err(e) => {
+            return Ok(Grade {
+                file: name,
+                controller: Some(file.controller),
+                predicted_rms_error_counts: file.predicted_rms_error_counts,
+                measured_rms_error_counts: None,
+                peak_command_v: None,
+                saturated_fraction: None,
+                hit_bumpers: None,
+                verdict: format!("refused: {e:#}"),
+            });
+        }
+    };
+    let lab = evaluate_on_rig(rig, &sampled, reference, options)
         .with_context(|| format!("cannot evaluate {name} on the rig"))?;
     let m = lab.metrics;
     let diverged = !(m.rms_error_counts.is_finite() && m.peak_command_v.is_finite());

@@ -5,17 +5,18 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
-use servolab::closed_loop::{LoopMetrics, LoopSamples};
 use servolab::controller::Controller;
 use servolab::data::ExperimentSet;
 use servolab::design::files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, LabEvaluation, TravelCheck, evaluate_on_rig};
 use servolab::lab::experiment::{ExperimentSidecar, run_lab_experiments, sidecar_path};
 use servolab::lab::rig::RigParameters;
+use servolab::lti::Discrete;
 use servolab::output::{Overwrite, write_atomic};
+use servolab::simulate::{LoopMetrics, LoopSamples};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
-use super::simulate::{controller_from_args, print_metrics, print_samples};
+use super::simulate::{controller_from_args, controller_from_file, print_metrics, print_samples};
 use crate::args::{LabCommand, LabEvaluateArgs, LabExperimentArgs, RigArgs};
 
 pub fn run(command: &LabCommand) -> Result<()> {
@@ -71,11 +72,9 @@ pub(crate) fn rig_reference(
     command_limit_v: f64,
     travel_limit_counts: f64,
 ) -> Result<(Vec<f64>, EvaluationOptions)> {
-    let spec = TrajectorySpec {
-        sample_time_s: rig.timing.sample_time_s,
-        ..TrajectorySpec::seed_reference()
-    };
-    let reference = build_trajectory(&spec).context("cannot build the reference trajectory")?;
+    let time_base = Discrete::new(rig.timing.sample_time_s)?;
+    let reference = build_trajectory(&TrajectorySpec::brief(), time_base)
+        .context("cannot build the reference trajectory")?;
     let options = EvaluationOptions {
         command_limit_v,
         travel_limit_counts,
@@ -160,13 +159,18 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
     let (rig, source) = varied_rig(&args.rig)?;
+    let rig_time_base = Discrete::new(rig.timing.sample_time_s)?;
     let (controller, predicted) = match &args.file {
         Some(path) => {
             let file = MFile::read(path)
                 .with_context(|| format!("cannot read the controller file {}", path.display()))?;
-            (file.controller, file.predicted_rms_error_counts)
+            let sampled = controller_from_file(path, rig_time_base, "the rig")?;
+            (sampled, file.predicted_rms_error_counts)
         }
-        None => (controller_from_args(&args.controller)?, None),
+        None => (
+            controller_from_args(&args.controller, rig_time_base, "the rig")?,
+            None,
+        ),
     };
     let (reference, options) = rig_reference(&rig, args.limit_v, args.travel_limit_counts)?;
     let lab = evaluate_on_rig(&rig, &controller, &reference, &options)

@@ -23,11 +23,10 @@ pub(crate) fn stability_text(m: &StabilityMargins) -> String {
 
 pub fn run(args: &MarginsArgs) -> Result<()> {
     let plant = plant_from_args(&args.plant)?;
-    let controller = controller_from_args(&args.controller)?;
-    let loop_gain = controller
-        .transfer_function(plant.sample_time_s())?
-        .series(&plant)?;
-    let m = margins(&loop_gain)?;
+    let controller = controller_from_args(&args.controller, plant.time_base(), "the plant")?;
+    let the_loop = servolab::feedback::Loop::new(&controller, &plant)?;
+    let loop_gain = the_loop.loop_gain();
+    let m = margins(loop_gain)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(&mut out, &m)?;

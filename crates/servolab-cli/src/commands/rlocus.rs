@@ -36,10 +36,11 @@ pub fn run(args: &RlocusArgs) -> Result<()> {
     {
         shape_args.params.push(("K".into(), 1.0));
     }
-    let controller = controller_from_args(&shape_args)?.with_gain(1.0);
-    let shape = controller
-        .unit_gain_transfer_function(plant.sample_time_s())?
-        .series(&plant)?;
+    let controller = controller_from_args(&shape_args, plant.time_base(), "the plant")?;
+    let controller = controller.controller().with_gain(1.0);
+    let shape = servolab::feedback::Loop::unit_gain(&controller, &plant)?
+        .loop_gain()
+        .clone();
     let locus = root_locus(&shape, &RootLocusOptions::default())?;
     let damping = match args.zeta {
         Some(z) => gains_for_damping(&shape, &locus, z)?,

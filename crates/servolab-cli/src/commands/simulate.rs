@@ -4,31 +4,31 @@ use std::io::Write;
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
-use servolab::closed_loop::{
-    ClosedLoopRun, LoopMetrics, LoopOptions, LoopSamples, Outcome, simulate_closed_loop,
-};
-use servolab::controller::{Controller, ControllerKind};
+use servolab::brief;
+use servolab::controller::{Controller, ControllerKind, SampledController};
 use servolab::design::files::MFile;
+use servolab::design::stated_time::stated_sample_time_s;
+use servolab::feedback::Loop;
 use servolab::lti::discretize::{Discretization, discretize};
 use servolab::lti::{Discrete, TransferFunction};
-use servolab::nominal;
+use servolab::simulate::{
+    ClosedLoopRun, LoopMetrics, LoopOptions, LoopSamples, Outcome, simulate_closed_loop,
+};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{ControllerArgs, PlantArgs, SimulateArgs};
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let plant = plant_from_args(&args.plant)?;
-    let controller = controller_from_args(&args.controller)?;
-    let spec = TrajectorySpec {
-        sample_time_s: plant.sample_time_s(),
-        ..TrajectorySpec::seed_reference()
-    };
-    let reference = build_trajectory(&spec).context("cannot build the reference trajectory")?;
+    let sampled = controller_from_args(&args.controller, plant.time_base(), "the plant")?;
+    let controller = *sampled.controller();
+    let reference = build_trajectory(&TrajectorySpec::brief(), plant.time_base())
+        .context("cannot build the reference trajectory")?;
     let options = LoopOptions {
         command_limit_v: args.limit_v,
         ..LoopOptions::default()
     };
-    let run = simulate_closed_loop(&plant, &controller, &reference.position_counts, &options)
+    let run = simulate_closed_loop(&plant, &sampled, &reference.position_counts, &options)
         .context("cannot simulate the loop")?;
     let stability = LinearStability::of(&plant, &controller)?;
     let predicted = match &args.controller.controller_file {
@@ -87,15 +87,10 @@ pub struct LinearStability {
 
 impl LinearStability {
     pub fn of(plant: &TransferFunction<Discrete>, controller: &Controller) -> Result<Self> {
-        let poles = controller
-            .transfer_function(plant.sample_time_s())?
-            .series(plant)?
-            .unity_feedback()?
-            .poles()?;
-        let radius = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        let s = Loop::at_plant_rate(controller, plant)?.stability()?;
         Ok(LinearStability {
-            closed_loop_stable: radius < 1.0,
-            closed_loop_spectral_radius: radius,
+            closed_loop_stable: s.stable,
+            closed_loop_spectral_radius: s.spectral_radius,
         })
     }
 }
@@ -128,26 +123,54 @@ pub fn plant_from_args(args: &PlantArgs) -> Result<TransferFunction<Discrete>> {
             }
             Ok(g)
         }
-        _ => nominal::g1_zoh(t).context("cannot build the nominal model"),
+        _ => brief::g1_zoh(t).context("cannot build the nominal model"),
     }
 }
 
 /// The controller named on the command line (form and parameters, or a `.m` controller file),
-/// or the default lead.
-pub fn controller_from_args(args: &ControllerArgs) -> Result<Controller> {
+/// or the default lead, on `time_base` (that of `what` it will run against). A file that states
+/// another sample time is refused, naming both.
+pub fn controller_from_args(
+    args: &ControllerArgs,
+    time_base: Discrete,
+    what: &str,
+) -> Result<SampledController> {
     if let Some(path) = &args.controller_file {
-        let file = MFile::read(path)
-            .with_context(|| format!("cannot read the controller file {}", path.display()))?;
-        return Ok(file.controller);
+        return controller_from_file(path, time_base, what);
     }
     if args.controller.is_none() && args.params.is_empty() {
-        return Ok(nominal::default_lead());
+        return Ok(SampledController::on(brief::default_lead(), time_base));
     }
     let kind: ControllerKind = match &args.controller {
         Some(name) => name.parse()?,
         None => bail!("--param needs --controller to say which form it belongs to"),
     };
-    Ok(Controller::from_parameters(kind, &args.params)?)
+    let c = Controller::from_parameters(kind, &args.params)?;
+    Ok(SampledController::on(c, time_base))
+}
+
+/// A `.m` controller file on the sample time it states (checked against `time_base`, that of
+/// `what` it will run against), or on `time_base` if it states none.
+pub fn controller_from_file(
+    path: &std::path::Path,
+    time_base: Discrete,
+    what: &str,
+) -> Result<SampledController> {
+    let file = MFile::read(path)
+        .with_context(|| format!("cannot read the controller file {}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the controller file {}", path.display()))?;
+    let Some(t) = stated_sample_time_s(&text) else {
+        return Ok(SampledController::on(file.controller, time_base));
+    };
+    let sampled = SampledController::new(file.controller, t)?;
+    sampled.time_base().require_same(
+        &time_base,
+        &format!("the controller in {}", path.display()),
+        what,
+        "redesign the controller at that sample time",
+    )?;
+    Ok(sampled)
 }
 
 #[derive(Serialize)]
@@ -167,7 +190,7 @@ struct JsonReport<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     predicted_rms_error_counts: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    samples: Option<&'a servolab::closed_loop::LoopSamples>,
+    samples: Option<&'a servolab::simulate::LoopSamples>,
 }
 
 impl<'a> JsonReport<'a> {

@@ -3,16 +3,15 @@
 use std::io::Write;
 
 use anyhow::{Context, Result};
+use servolab::lti::Discrete;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::TrajectoryArgs;
 
 pub fn run(args: &TrajectoryArgs) -> Result<()> {
-    let spec = TrajectorySpec {
-        sample_time_s: args.sample_time_s,
-        ..TrajectorySpec::seed_reference()
-    };
-    let r = build_trajectory(&spec).context("cannot build the reference trajectory")?;
+    let time_base = Discrete::new(args.sample_time_s)?;
+    let r = build_trajectory(&TrajectorySpec::brief(), time_base)
+        .context("cannot build the reference trajectory")?;
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(&mut out, &r)?;
@@ -37,7 +36,7 @@ pub fn run(args: &TrajectoryArgs) -> Result<()> {
             out,
             "# reference: {} samples at T = {} s, peak velocity {:.1} counts/s",
             r.len(),
-            r.sample_time_s,
+            r.sample_time_s(),
             r.peak_velocity_counts_per_s()
         )?;
         writeln!(

@@ -30,7 +30,7 @@
 //! use servolab::controller::ControllerKind;
 //! use servolab::design::analytic::design;
 //! use servolab::design::targets::PoleTarget;
-//! let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+//! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let d = design(&plant, ControllerKind::Lead, &PoleTarget::new(0.7, 12.0).unwrap()).unwrap();
 //! assert!(d.placement_error < 1e-9);
 //! ```
@@ -44,6 +44,7 @@ use crate::design::root_locus::{
 };
 use crate::design::targets::PoleTarget;
 use crate::error::{Error, Result};
+use crate::feedback::Loop;
 use crate::lti::{Discrete, TransferFunction};
 
 /// The PI zero's speed as a fraction of ωn (plants without a slow pole).
@@ -182,9 +183,9 @@ pub fn design(
             )
         }
     };
-    let shape = controller_monic
-        .unit_gain_transfer_function(t)?
-        .series(plant)?;
+    let shape = Loop::unit_gain(&controller_monic, plant)?
+        .loop_gain()
+        .clone();
     let k = 1.0 / shape.evaluate(zd).norm();
     let controller = controller_monic.with_gain(k);
     let placement_error = nearest_distance(&shape, k, zd)?;
@@ -208,9 +209,7 @@ fn design_on_locus(
     rule: &str,
 ) -> Result<AnalyticDesign> {
     let kind = shape.kind();
-    let loop_shape = shape
-        .unit_gain_transfer_function(plant.sample_time_s())?
-        .series(plant)?;
+    let loop_shape = Loop::unit_gain(&shape, plant)?.loop_gain().clone();
     let locus = root_locus(&loop_shape, &RootLocusOptions::default())?;
     let solutions = gains_for_damping(&loop_shape, &locus, target.damping_ratio)?;
     let Some(pick) = pick_solution(&solutions, Some(target.natural_frequency_rad_s)) else {
@@ -353,7 +352,7 @@ mod tests {
     /// places exactly; P lands on the locus at the asked-for ζ.
     #[test]
     fn designs_put_the_pole_where_asked() {
-        let plant = crate::nominal::g1_zoh(0.04).unwrap();
+        let plant = crate::brief::g1_zoh(0.04).unwrap();
         let target = PoleTarget::new(0.7, 12.0).unwrap();
         for kind in ControllerKind::ALL {
             let d = design(&plant, kind, &target).unwrap();
@@ -396,7 +395,7 @@ mod tests {
 
     #[test]
     fn unreachable_targets_are_explained() {
-        let plant = crate::nominal::g1_zoh(0.04).unwrap();
+        let plant = crate::brief::g1_zoh(0.04).unwrap();
         let beyond_nyquist = PoleTarget::new(0.1, 80.0).unwrap();
         assert!(matches!(
             design(&plant, ControllerKind::Lead, &beyond_nyquist),

@@ -10,25 +10,26 @@
 //!
 //! ```
 //! use servolab::design::evaluate::evaluate_design;
-//! use servolab::closed_loop::LoopOptions;
-//! let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+//! use servolab::simulate::LoopOptions;
+//! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let r = servolab::trajectory::build_trajectory(
-//!     &servolab::trajectory::TrajectorySpec::seed_reference()).unwrap().position_counts;
-//! let e = evaluate_design(&plant, &servolab::nominal::default_lead(), &r, &LoopOptions::default()).unwrap();
+//!     &servolab::trajectory::TrajectorySpec::brief(), plant.time_base()).unwrap().position_counts;
+//! let e = evaluate_design(&plant, &servolab::brief::default_lead(), &r, &LoopOptions::default()).unwrap();
 //! assert!(e.margins.closed_loop_stable && e.rms_error_counts.unwrap() < 100.0);
 //! ```
 
 use num_complex::Complex64;
 use serde::Serialize;
 
-use crate::closed_loop::{ClosedLoopRun, LoopOptions, simulate_closed_loop};
-use crate::controller::{Controller, ParallelGains};
+use crate::controller::{Controller, ParallelGains, SampledController};
 use crate::design::targets::damping_and_frequency;
 use crate::error::Result;
+use crate::feedback::Loop;
 use crate::lti::frequency::{FrequencyResponse, default_grid, frequency_response};
 use crate::lti::margins::{StabilityMargins, margins};
 use crate::lti::time_response::{StepAnalysis, step_analysis};
 use crate::lti::{Discrete, TransferFunction};
+use crate::simulate::{ClosedLoopRun, LoopOptions, Simulation};
 
 /// A closed-loop pole with its damping ratio and natural frequency.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -81,7 +82,21 @@ pub struct DesignEvaluation {
     pub chatter_v: Option<f64>,
 }
 
-/// Evaluates `controller` on `plant` (module doc).
+impl DesignEvaluation {
+    /// The controller with the time base it was designed on (the model's).
+    pub fn sampled_controller(&self) -> SampledController {
+        SampledController::on(
+            self.controller,
+            self.controller_transfer_function.time_base(),
+        )
+    }
+}
+
+/// Evaluates `controller`, run at the plant's sample time, on `plant` (module doc).
+///
+/// # Errors
+/// Non-finite parameters, bad loop options, a plant that is not strictly proper, an empty or
+/// non-finite reference.
 pub fn evaluate_design(
     plant: &TransferFunction<Discrete>,
     controller: &Controller,
@@ -90,9 +105,10 @@ pub fn evaluate_design(
 ) -> Result<DesignEvaluation> {
     let t = plant.sample_time_s();
     let d = controller.transfer_function(t)?;
-    let loop_gain = d.series(plant)?;
-    let closed = loop_gain.unity_feedback()?;
-    let closed_loop_poles = closed.poles()?;
+    let the_loop = Loop::of(&d, plant)?;
+    let closed = the_loop.closed_loop()?;
+    let closed_loop_poles = the_loop.closed_loop_poles()?;
+    let loop_gain = the_loop.loop_gain().clone();
     let zeros = loop_gain.zeros()?;
     let dominant_pole = dominant(&closed_loop_poles, &zeros, t);
     let grid = default_grid(&loop_gain, 400)?;
@@ -100,7 +116,7 @@ pub fn evaluate_design(
         open_loop: frequency_response(&loop_gain, &grid)?,
         closed_loop: frequency_response(&closed, &grid)?,
     };
-    let trajectory_run = simulate_closed_loop(plant, controller, reference, options)?;
+    let trajectory_run = Simulation::new(plant, controller, options)?.run(reference)?;
     let m = trajectory_run.metrics;
     Ok(DesignEvaluation {
         controller: *controller,

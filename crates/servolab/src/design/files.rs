@@ -26,7 +26,7 @@
 //!
 //! ```
 //! use servolab::design::files::MFile;
-//! let c = servolab::nominal::default_lead();
+//! let c = servolab::brief::default_lead();
 //! let text = MFile::new(c, Some(16.5)).to_text(0.04);
 //! let back = MFile::parse(&text, None).unwrap();
 //! assert_eq!(back.controller, c);
@@ -412,9 +412,9 @@ mod tests {
 
     #[test]
     fn design_file_round_trip_and_kind_check() {
-        let plant = crate::nominal::g1_zoh(0.04).unwrap();
+        let plant = crate::brief::g1_zoh(0.04).unwrap();
         let file = DesignFile::new(
-            crate::nominal::default_lead(),
+            crate::brief::default_lead(),
             DesignMethod::Analytic,
             plant.clone(),
             (16.0, 3.0, 0.01),

@@ -1,5 +1,5 @@
 //! Controller design: root locus, pole targets, analytic designs, bandwidth, automatic tuning,
-//! the batch evaluator behind it, and controller files.
+//! and controller files (the batch evaluator behind the tuner is [`crate::simulate::batch`]).
 //!
 //! Design sees only models (a [`TransferFunction<Discrete>`](crate::lti::TransferFunction) or a
 //! set of them), never the virtual rig. The stages, each with one entry point:
@@ -11,15 +11,14 @@
 //! | analytic designs of the six forms | [`analytic`] | [`analytic::design`] |
 //! | the reference's bandwidth | [`bandwidth`] | [`bandwidth::trajectory_bandwidth`] |
 //! | evaluation of one design | [`evaluate`] | [`evaluate::evaluate_design`] |
-//! | many candidates at once | [`batch`] | [`batch::BatchEvaluator`] |
 //! | automatic tuning | [`tune`] | [`tune::tune`] |
 //! | `.m` and JSON controller files | [`files`] | [`files::MFile`], [`files::DesignFile`] |
 
 pub mod analytic;
 pub mod bandwidth;
-pub mod batch;
 pub mod evaluate;
 pub mod files;
 pub mod root_locus;
+pub mod stated_time;
 pub mod targets;
 pub mod tune;

@@ -30,7 +30,7 @@
 //! ```
 //! use servolab::controller::Controller;
 //! use servolab::design::root_locus::{root_locus, RootLocusOptions};
-//! let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+//! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let lead = Controller::Lead { a: -0.6, b: -0.92, k: 1.0 };
 //! let shape = lead.unit_gain_transfer_function(0.04).unwrap().series(&plant).unwrap();
 //! let locus = root_locus(&shape, &RootLocusOptions::default()).unwrap();
@@ -141,10 +141,10 @@ fn characteristic(loop_shape: &TransferFunction<Discrete>, gain: f64) -> Polynom
 }
 
 fn spectral_radius(loop_shape: &TransferFunction<Discrete>, gain: f64) -> Result<f64> {
-    Ok(closed_loop_poles(loop_shape, gain)?
-        .iter()
-        .map(|p| p.norm())
-        .fold(0.0, f64::max))
+    Ok(
+        crate::feedback::Stability::of_characteristic(&characteristic(loop_shape, gain))?
+            .spectral_radius,
+    )
 }
 
 /// Computes the root locus of the loop shape L = D G / K (module doc).
@@ -547,7 +547,7 @@ mod tests {
     use crate::controller::Controller;
 
     fn lead_shape() -> TransferFunction<Discrete> {
-        let plant = crate::nominal::g1_zoh(0.04).unwrap();
+        let plant = crate::brief::g1_zoh(0.04).unwrap();
         Controller::Lead {
             a: -0.6,
             b: -0.92,

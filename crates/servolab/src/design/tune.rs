@@ -9,7 +9,7 @@
 //! - gain margin ≥ 6 dB and phase margin ≥ 40° on every model (the minimum margins of
 //!   [`crate::lti::margins::margins`], |GM| in dB so a conditionally stable loop needs 6 dB both
 //!   ways);
-//! - chatter ≤ a bound (default 0.05 V, [`crate::closed_loop::LoopMetrics::chatter_v`]), which
+//! - chatter ≤ a bound (default 0.05 V, [`crate::simulate::LoopMetrics::chatter_v`]), which
 //!   keeps away from designs that excite unmodelled dynamics.
 //!
 //! **Global stage.** By default 2²⁰ ≈ 1.05 × 10⁶ candidates fill a bounded parameter box
@@ -17,7 +17,7 @@
 //! (Joe–Kuo direction numbers, a random digital shift per dimension from a seeded ChaCha
 //! generator; hand-written because the crates on offer stop at 2¹⁶ points or 32-bit floats, and
 //! checked against scipy's unscrambled points), a Latin hypercube, or a full grid
-//! ([`Sampling`]). The batch evaluator ([`crate::design::batch`]) runs them all on every model.
+//! ([`Sampling`]). The batch evaluator ([`crate::simulate::batch`]) runs them all on every model.
 //! The cheap figures (RMS, peak |v|, chatter, completion) rank them; the expensive ones (poles,
 //! margins) are checked in rank order (in parallel blocks, taken in order) until three pass.
 //!
@@ -40,12 +40,12 @@
 //! Same inputs and seed give the same result, bit for bit.
 //!
 //! ```no_run
-//! use servolab::closed_loop::LoopOptions;
+//! use servolab::simulate::LoopOptions;
 //! use servolab::controller::ControllerKind;
 //! use servolab::design::tune::{tune, TuneOptions, Silent};
-//! let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+//! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let r = servolab::trajectory::build_trajectory(
-//!     &servolab::trajectory::TrajectorySpec::seed_reference()).unwrap().position_counts;
+//!     &servolab::trajectory::TrajectorySpec::brief()).unwrap().position_counts;
 //! let options = TuneOptions::for_plant(ControllerKind::Lead, &plant, &r).unwrap();
 //! let result = tune(&[plant], &r, &LoopOptions::default(), &options, &Silent).unwrap();
 //! println!("{} -> {:.3} counts", result.best, result.best_score.rms_error_counts);
@@ -59,13 +59,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{LoopKernel, LoopOptions};
 use crate::controller::{Controller, ControllerKind};
 use crate::design::bandwidth::{ContentFractions, trajectory_bandwidth};
-use crate::design::batch::{BatchEvaluator, Figures};
 use crate::error::{Error, Result};
 use crate::lti::margins::margins;
 use crate::lti::{Discrete, TransferFunction};
+use crate::simulate::batch::{BatchEvaluator, Figures};
+use crate::simulate::{LoopOptions, Simulation};
 
 /// How a parameter's range is sampled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -614,8 +614,9 @@ impl Judge<'_> {
         let (mut gm, mut pm): (Option<f64>, Option<f64>) = (None, None);
         let mut completed = true;
         for model in self.models {
-            let run = LoopKernel::new(model, controller, self.loop_options)?.run(self.reference)?;
-            match run.metrics {
+            let (_, metrics) =
+                Simulation::new(model, controller, self.loop_options)?.figures(self.reference)?;
+            match metrics {
                 Some(m) => {
                     rms.push(m.rms_error_counts);
                     peak = peak.max(m.peak_command_v);

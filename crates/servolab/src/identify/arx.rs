@@ -454,7 +454,7 @@ mod tests {
 
     #[test]
     fn imposed_fit_recovers_exact_integrator_model() {
-        let g = crate::nominal::g1_zoh(0.04).unwrap();
+        let g = crate::brief::g1_zoh(0.04).unwrap();
         let u = binary(200);
         let y = forced_response(&g, &u).unwrap().output;
         let s = ModelStructure::integrator_imposed(2, ImposedInputTerms::SameAsOrder);
@@ -481,7 +481,7 @@ mod tests {
 
     #[test]
     fn rank_deficiency_names_the_columns() {
-        let g = crate::nominal::g1_zoh(0.04).unwrap();
+        let g = crate::brief::g1_zoh(0.04).unwrap();
         let u = binary(200);
         let y = forced_response(&g, &u).unwrap().output;
         // Noise-free data from an order-2 system fitted at order 3: dependent columns.

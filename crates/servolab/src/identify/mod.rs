@@ -29,7 +29,7 @@
 //! use servolab::identify::{identify, IdentifyOptions, OrderRange};
 //! use servolab::lti::time_response::forced_response;
 //! // Two experiments from the nominal model G1 by ZOH, with integer-count quantization.
-//! let g = servolab::nominal::g1_zoh(0.04).unwrap();
+//! let g = servolab::brief::g1_zoh(0.04).unwrap();
 //! let make = |name: &str, seed: u32| {
 //!     let u: Vec<f64> = (0..200u32)
 //!         .map(|k| if k.wrapping_mul(2654435761).wrapping_add(seed) >> 31 == 1 { 1.0 } else { -1.0 })

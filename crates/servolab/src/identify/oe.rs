@@ -368,7 +368,7 @@ mod tests {
     /// On noise-free data the ARX estimate is already the OE optimum (zero error).
     #[test]
     fn noise_free_start_stays_put() {
-        let g = crate::nominal::g1_zoh(0.04).unwrap();
+        let g = crate::brief::g1_zoh(0.04).unwrap();
         let u: Vec<f64> = (0..150)
             .map(|k| if (k * 13) % 7 < 3 { 1.0 } else { -1.0 })
             .collect();

@@ -70,7 +70,7 @@ pub struct ContinuousReading {
 ///
 /// ```
 /// use servolab::identify::read_continuous;
-/// let g = servolab::nominal::g1_zoh(0.04).unwrap(); // ZOH of 6450/(s(s + 0.4))
+/// let g = servolab::brief::g1_zoh(0.04).unwrap(); // ZOH of 6450/(s(s + 0.4))
 /// let r = read_continuous(&g).unwrap();
 /// assert!((r.time_constant_s.unwrap() - 2.5).abs() < 1e-9);
 /// assert!((r.velocity_gain_counts_per_s_per_v.unwrap() - 16125.0).abs() < 1e-6);
@@ -164,7 +164,7 @@ mod tests {
     #[test]
     fn mode_model_reads_back() {
         let wr = 2.0 * std::f64::consts::PI * 7.5;
-        let g1 = crate::nominal::g1();
+        let g1 = crate::brief::g1();
         let mode =
             TransferFunction::continuous(&[wr * wr], &[1.0, 2.0 * 0.03 * wr, wr * wr]).unwrap();
         let g2 = discretize(

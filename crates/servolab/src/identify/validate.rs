@@ -416,7 +416,7 @@ mod tests {
     #[test]
     fn velocity_model_of_an_exact_integrator_is_the_lag() {
         // G = ZOH(G1) = N/((z−1)(z−e)); the velocity model is N/(z (z − e)).
-        let g = crate::nominal::g1_zoh(0.04).unwrap();
+        let g = crate::brief::g1_zoh(0.04).unwrap();
         let (v, p) = velocity_model(&g).unwrap();
         let e = (-0.4f64 * 0.04).exp();
         assert!((p.unwrap() - 1.0).abs() < 1e-12);

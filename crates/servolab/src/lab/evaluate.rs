@@ -1,29 +1,38 @@
 //! The lab evaluation: a controller run on the virtual rig over the reference trajectory, as
 //! the brief's instructor evaluates every submitted design.
 //!
-//! The loop is the brief's (DOMAIN.md, "The loop"), with the rig in place of G(z): per sample k,
-//! y(k) is the encoder reading at kT; e(k) = r(k) − y(k); the controller's difference equation
-//! gives the unclipped v(k) from e and its own unclipped past; u(k) = clip(v(k), ±4 V) goes to
-//! the rig ([`crate::lab::dynamics::Rig::advance`]: delay, D/A, hold, amplifier, motor).
+//! The loop is the brief's (`docs/domain.md`, "The loop"), with the rig in place of G(z), run by
+//! the same kernel as the linear simulation ([`crate::simulate::kernel`]): per sample k, y(k) is
+//! the encoder reading at kT; e(k) = r(k) − y(k); the controller's difference equation (the same
+//! recurrence, summed in the same order, as in the model's simulation) gives the unclipped v(k)
+//! from e and its own unclipped past; u(k) = clip(v(k), ±4 V) goes to the rig
+//! ([`crate::lab::dynamics::Rig::advance`]: delay, D/A, hold, amplifier, motor).
 //!
-//! The figures are [`LoopMetrics`], computed by the same sums as the linear simulation
-//! ([`crate::closed_loop`]): RMS error, max |e|, peak |v| and |u|, saturated fraction and
-//! chatter. The rig's physics keeps every signal bounded, so a run always completes; an
+//! The controller must run at the rig's sample time: a controller designed for another T is
+//! refused ([`Error::TimeBaseMismatch`]), never run at the wrong rate.
+//!
+//! The figures are [`LoopMetrics`], accumulated by the kernel's sums: RMS error, max |e|, peak
+//! |v| and |u|, saturated fraction and chatter. The rig's physics keeps every signal bounded, so a run always completes; an
 //! unstable *controller* (a pole outside the unit circle, whose own output overflows) is an
 //! error. The travel check flags the beam moving beyond ±`travel_limit_counts` (1500 counts
 //! by default, where the bumpers are) from its start position, as seen by the encoder at the
 //! samples.
 //!
-//! Only a [`Controller`] is needed: one built from form and parameters or, later, read from a
-//! submitted `.m` file.
+//! Any controller of the kernel's interface can be evaluated ([`evaluate_controller_on_rig`]);
+//! [`evaluate_on_rig`] takes one of the six forms with its time base.
 
 use serde::Serialize;
 
-use crate::closed_loop::{LoopMetrics, LoopSamples};
-use crate::controller::Controller;
+use crate::brief;
+use crate::controller::{Controller, SampledController};
 use crate::error::{Error, Result};
 use crate::lab::dynamics::Rig;
 use crate::lab::rig::RigParameters;
+use crate::lti::Discrete;
+use crate::simulate::kernel::{LoopController, LoopPlant, Parts};
+use crate::simulate::linear::DynamicForm;
+use crate::simulate::single::{check_reference, run_storing};
+use crate::simulate::{LoopMetrics, LoopSamples};
 
 /// Options of a lab evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -38,8 +47,8 @@ pub struct EvaluationOptions {
 impl Default for EvaluationOptions {
     fn default() -> Self {
         EvaluationOptions {
-            command_limit_v: 4.0,
-            travel_limit_counts: 1500.0,
+            command_limit_v: brief::COMMAND_LIMIT_V,
+            travel_limit_counts: brief::TRAVEL_LIMIT_COUNTS,
         }
     }
 }
@@ -91,62 +100,126 @@ pub struct LabEvaluation {
 }
 
 /// Runs `controller` on a rig with `rig` parameters (from rest) over `reference_counts`.
+///
+/// # Errors
+/// [`Error::TimeBaseMismatch`] when the controller's sample time is not the rig's; bad options;
+/// an empty or non-finite reference; a controller whose own output overflows (D(z) unstable);
+/// a rig whose integration fails.
 pub fn evaluate_on_rig(
     rig: &RigParameters,
-    controller: &Controller,
+    controller: &SampledController,
     reference_counts: &[f64],
     options: &EvaluationOptions,
 ) -> Result<LabEvaluation> {
-    options.validate()?;
-    if reference_counts.is_empty() {
-        return Err(Error::InvalidTrajectory {
-            reason: "the reference is empty".into(),
-        });
-    }
-    Error::check_finite("reference", reference_counts)?;
-    let mut plant = Rig::new(rig)?;
-    let mut filter = ControllerFilter::new(controller);
-    let n = reference_counts.len();
-    let t = rig.timing.sample_time_s;
-    let mut s = LoopSamples {
-        time_s: (0..n).map(|k| k as f64 * t).collect(),
-        reference_counts: reference_counts.to_vec(),
-        output_counts: Vec::with_capacity(n),
-        error_counts: Vec::with_capacity(n),
-        unclipped_command_v: Vec::with_capacity(n),
-        command_v: Vec::with_capacity(n),
-    };
-    let limit = options.command_limit_v;
-    for (k, &r) in reference_counts.iter().enumerate() {
-        let y = plant.encoder_counts();
-        let e = r - y;
-        let v = filter.step(e);
-        if !v.is_finite() {
-            return Err(Error::Numerical {
-                operation: "lab evaluation".into(),
-                reason: format!(
-                    "the controller's output overflowed at sample {k}: D(z) itself is unstable \
-                     (a pole outside the unit circle); check its parameters"
-                ),
-            });
-        }
-        let u = v.clamp(-limit, limit);
-        plant.advance(u)?;
-        s.output_counts.push(y);
-        s.error_counts.push(e);
-        s.unclipped_command_v.push(v);
-        s.command_v.push(u);
-    }
-    let metrics =
-        LoopMetrics::from_signals(&s.error_counts, &s.unclipped_command_v, &s.command_v, limit);
-    let travel = check_travel(&s.output_counts, options.travel_limit_counts);
+    let de = controller.controller().difference_equation();
+    let mut f = vec![1.0];
+    f.extend_from_slice(&de.a);
+    let form = DynamicForm { c: de.b, f };
+    let (metrics, travel, samples) = evaluate_controller_on_rig(
+        rig,
+        &form,
+        controller.time_base(),
+        reference_counts,
+        options,
+    )?;
     Ok(LabEvaluation {
-        controller: *controller,
-        command_limit_v: limit,
+        controller: *controller.controller(),
+        command_limit_v: options.command_limit_v,
         metrics,
         travel,
-        samples: s,
+        samples,
     })
+}
+
+/// Runs any controller of the loop kernel's interface (on `time_base`, which must be the rig's)
+/// on a rig with `rig` parameters from rest over `reference_counts`: the figures, the bumper
+/// check and the signals.
+///
+/// # Errors
+/// As [`evaluate_on_rig`].
+pub fn evaluate_controller_on_rig<C: LoopController<f64>>(
+    rig: &RigParameters,
+    controller: &C,
+    time_base: Discrete,
+    reference_counts: &[f64],
+    options: &EvaluationOptions,
+) -> Result<(LoopMetrics, TravelCheck, LoopSamples)> {
+    options.validate()?;
+    check_reference(reference_counts)?;
+    let rig_time_base = Discrete::new(rig.timing.sample_time_s)?;
+    time_base.require_same(
+        &rig_time_base,
+        "the controller",
+        "the rig",
+        "design the controller at the rig's sample time, or give a rig file whose \
+         timing.sample_time_s is the controller's",
+    )?;
+    let plant = RigPlant {
+        at_rest: Rig::new(rig)?,
+    };
+    let mut plant_state = plant.start();
+    let mut controller_state = controller.start();
+    let parts = Parts {
+        plant: &plant,
+        plant_state: &mut plant_state,
+        controller,
+        controller_state: &mut controller_state,
+    };
+    let limit = options.command_limit_v;
+    let (run, _) = run_storing(parts, reference_counts, limit, time_base, |y, v| {
+        !(y.is_finite() && v.is_finite())
+    });
+    if let Some(failure) = plant_state.failure {
+        return Err(failure);
+    }
+    let (Some(metrics), crate::simulate::Outcome::Completed) = (run.metrics, run.outcome) else {
+        let k = run.samples.command_v.len().saturating_sub(1);
+        return Err(Error::Numerical {
+            operation: "lab evaluation".into(),
+            reason: format!(
+                "the controller's output overflowed at sample {k}: the controller itself is \
+                 unstable (a pole outside the unit circle); check its parameters"
+            ),
+        });
+    };
+    let travel = check_travel(&run.samples.output_counts, options.travel_limit_counts);
+    Ok((metrics, travel, run.samples))
+}
+
+/// The virtual rig as the loop kernel's plant (its state is [`RigRun`]).
+struct RigPlant {
+    at_rest: Rig,
+}
+
+/// A rig being run, and the first failure of its integration (after which its output is NaN,
+/// which stops the kernel).
+struct RigRun {
+    rig: Rig,
+    failure: Option<Error>,
+}
+
+impl LoopPlant<f64> for RigPlant {
+    type State = RigRun;
+    fn start(&self) -> RigRun {
+        RigRun {
+            rig: self.at_rest.clone(),
+            failure: None,
+        }
+    }
+    fn output(&self, s: &mut RigRun) -> f64 {
+        if s.failure.is_some() {
+            f64::NAN
+        } else {
+            s.rig.encoder_counts()
+        }
+    }
+    fn advance(&self, s: &mut RigRun, u: f64) {
+        if s.failure.is_none()
+            && let Err(e) = s.rig.advance(u)
+        {
+            s.failure = Some(e);
+        }
+    }
 }
 
 fn check_travel(output_counts: &[f64], limit_counts: f64) -> TravelCheck {
@@ -161,65 +234,59 @@ fn check_travel(output_counts: &[f64], limit_counts: f64) -> TravelCheck {
     }
 }
 
-/// The controller's difference equation v(k) = Σ bᵢ e(k − i) − Σ aᵢ v(k − i), run one sample
-/// at a time on its own unclipped output.
-#[derive(Debug, Clone)]
-struct ControllerFilter {
-    b: Vec<f64>,
-    a: Vec<f64>,
-    /// e(k), e(k − 1), … (most recent first).
-    errors: Vec<f64>,
-    /// v(k − 1), v(k − 2), …
-    outputs: Vec<f64>,
-}
-
-impl ControllerFilter {
-    fn new(controller: &Controller) -> Self {
-        let d = controller.difference_equation();
-        ControllerFilter {
-            errors: vec![0.0; d.b.len()],
-            outputs: vec![0.0; d.a.len()],
-            b: d.b,
-            a: d.a,
-        }
-    }
-
-    fn step(&mut self, e: f64) -> f64 {
-        self.errors.rotate_right(1);
-        self.errors[0] = e;
-        let forward: f64 = self.b.iter().zip(&self.errors).map(|(b, e)| b * e).sum();
-        let feedback: f64 = self.a.iter().zip(&self.outputs).map(|(a, v)| a * v).sum();
-        let v = forward - feedback;
-        if !self.outputs.is_empty() {
-            self.outputs.rotate_right(1);
-            self.outputs[0] = v;
-        }
-        v
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::lti::time_response::forced_response;
 
-    /// The filter equals the forced response of D(z), an independent computation.
+    fn at_25_hz(c: Controller) -> SampledController {
+        SampledController::new(c, 0.04).unwrap()
+    }
+
+    /// On a rig that is a pure ZOH double integrator in all but name (no friction, no mode, no
+    /// quantization, no delay), the commands the controller computes equal D(z) applied to the
+    /// measured errors: the forced response of D(z), an independent computation.
     #[test]
-    fn controller_filter_is_d_of_z() {
+    fn the_rig_runs_d_of_z() {
         let c = Controller::PidLead {
             a: -0.5,
             b1: -1.6,
             b2: 0.65,
             k: 0.01,
         };
-        let e: Vec<f64> = (0..40).map(|k| ((k * 7) % 11) as f64 - 5.0).collect();
-        let mut f = ControllerFilter::new(&c);
-        let v: Vec<f64> = e.iter().map(|&x| f.step(x)).collect();
+        let r: Vec<f64> = (0..40)
+            .map(|k| f64::from((k * 7) % 11) * 20.0 - 100.0)
+            .collect();
+        let lab = evaluate_on_rig(
+            &RigParameters::default().linearized(),
+            &at_25_hz(c),
+            &r,
+            &EvaluationOptions::default(),
+        )
+        .unwrap();
         let d = c.transfer_function(0.04).unwrap();
-        let expected = forced_response(&d, &e).unwrap().output;
-        for (a, b) in v.iter().zip(&expected) {
+        let expected = forced_response(&d, &lab.samples.error_counts)
+            .unwrap()
+            .output;
+        for (a, b) in lab.samples.unclipped_command_v.iter().zip(&expected) {
             assert!((a - b).abs() < 1e-12 * b.abs().max(1.0), "{a} vs {b}");
         }
+    }
+
+    /// A controller designed for another sample time is refused, naming both.
+    #[test]
+    fn another_time_base_is_refused() {
+        let lead = SampledController::new(brief::default_lead(), 0.02).unwrap();
+        let e = evaluate_on_rig(
+            &RigParameters::default(),
+            &lead,
+            &[0.0; 10],
+            &EvaluationOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, Error::TimeBaseMismatch { .. }), "{e}");
+        let text = e.to_string();
+        assert!(text.contains("0.02 s") && text.contains("0.04 s"), "{text}");
     }
 
     #[test]
@@ -234,11 +301,11 @@ mod tests {
     #[test]
     fn bad_options_and_unstable_controllers_are_errors() {
         let rig = RigParameters::default();
-        let lead = Controller::Lead {
+        let lead = at_25_hz(Controller::Lead {
             a: -0.6,
             b: -0.92,
             k: 0.004,
-        };
+        });
         let r = vec![100.0; 20];
         let bad = EvaluationOptions {
             travel_limit_counts: f64::NAN,
@@ -246,11 +313,11 @@ mod tests {
         };
         assert!(evaluate_on_rig(&rig, &lead, &r, &bad).is_err());
         assert!(evaluate_on_rig(&rig, &lead, &[], &EvaluationOptions::default()).is_err());
-        let unstable = Controller::Lead {
+        let unstable = at_25_hz(Controller::Lead {
             a: -1e100,
             b: 0.0,
             k: 1.0,
-        };
+        });
         let e = evaluate_on_rig(&rig, &unstable, &r, &EvaluationOptions::default()).unwrap_err();
         assert!(e.to_string().contains("unstable"), "{e}");
     }

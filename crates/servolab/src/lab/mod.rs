@@ -23,7 +23,7 @@
 //! use servolab::controller::Controller;
 //! use servolab::lab::{evaluate, rig::RigParameters};
 //! use servolab::trajectory::{build_trajectory, TrajectorySpec};
-//! let r = build_trajectory(&TrajectorySpec::seed_reference()).unwrap();
+//! let r = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
 //! let lead = Controller::Lead { a: -0.6, b: -0.92, k: 0.004 };
 //! let lab = evaluate::evaluate_on_rig(&RigParameters::default(), &lead, &r.position_counts,
 //!     &evaluate::EvaluationOptions::default()).unwrap();

@@ -477,7 +477,7 @@ mod tests {
     /// Every instruction-set copy of the lane loop gives the same bits.
     #[test]
     fn instruction_sets_give_identical_responses() {
-        let plant = crate::nominal::g1_zoh(0.04).unwrap();
+        let plant = crate::brief::g1_zoh(0.04).unwrap();
         let lead = TransferFunction::discrete(&[0.004, -0.00368], &[1.0, -0.6], 0.04).unwrap();
         let l = lead.series(&plant).unwrap();
         let w = log_grid(1e-3, std::f64::consts::PI / 0.04, 1001).unwrap();

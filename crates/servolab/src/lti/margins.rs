@@ -162,11 +162,7 @@ pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargin
     }
 
     let closed_loop = &Polynomial::from_ascending(den) + &Polynomial::from_ascending(num);
-    let radius = closed_loop
-        .roots()?
-        .iter()
-        .map(|p| p.norm())
-        .fold(0.0, f64::max);
+    let stability = crate::feedback::Stability::of_characteristic(&closed_loop)?;
     Ok(StabilityMargins {
         gain_margin: phase_crossings
             .iter()
@@ -179,8 +175,8 @@ pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargin
         }),
         phase_crossings,
         gain_crossings,
-        closed_loop_stable: radius < 1.0,
-        closed_loop_spectral_radius: radius,
+        closed_loop_stable: stability.stable,
+        closed_loop_spectral_radius: stability.spectral_radius,
     })
 }
 

@@ -121,6 +121,43 @@ impl Discrete {
         }
     }
 
+    /// Whether `other` is the same time base (sample times equal to 1e-12 relative).
+    pub fn same_as(&self, other: &Discrete) -> bool {
+        self.check_compatible(other).is_ok()
+    }
+
+    /// Requires `other` to be the same time base: `this` and `that` name the two things whose
+    /// sample times are compared, `advice` says what to do if they differ.
+    ///
+    /// ```
+    /// # use servolab::lti::Discrete;
+    /// let (a, b) = (Discrete::new(0.02).unwrap(), Discrete::new(0.04).unwrap());
+    /// let e = a.require_same(&b, "the controller", "the rig", "redesign it").unwrap_err();
+    /// assert!(e.to_string().contains("0.02 s") && e.to_string().contains("0.04 s"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::TimeBaseMismatch`] naming both sample times.
+    pub fn require_same(
+        &self,
+        other: &Discrete,
+        this: &str,
+        that: &str,
+        advice: &str,
+    ) -> Result<()> {
+        if self.same_as(other) {
+            Ok(())
+        } else {
+            Err(Error::TimeBaseMismatch {
+                this: this.into(),
+                this_s: self.sample_time_s,
+                that: that.into(),
+                that_s: other.sample_time_s,
+                advice: advice.into(),
+            })
+        }
+    }
+
     /// The sample time in seconds.
     pub fn sample_time_s(&self) -> f64 {
         self.sample_time_s

@@ -26,7 +26,9 @@ pub struct RunConfig {
     pub data: DataConfig,
     /// Identification and order selection.
     pub identify: IdentifyConfig,
-    /// The reference trajectory (the brief's 126-point reference by default).
+    /// The reference trajectory (the brief's reference by default), sampled at the data's
+    /// sample time; either key may be left out (the brief's is used).
+    #[serde(deserialize_with = "trajectory_section")]
     pub trajectory: TrajectorySpec,
     /// Controller design.
     pub design: DesignConfig,
@@ -41,7 +43,7 @@ impl Default for RunConfig {
             initials: "sl".into(),
             data: DataConfig::default(),
             identify: IdentifyConfig::default(),
-            trajectory: TrajectorySpec::seed_reference(),
+            trajectory: TrajectorySpec::brief(),
             design: DesignConfig::default(),
             lab: LabConfig::default(),
         }
@@ -194,6 +196,34 @@ pub enum LabEvaluation {
     Never,
 }
 
+/// The `[trajectory]` section: every key optional; `sample_time_s`, which earlier versions
+/// accepted, is refused with the reason (the reference is sampled on the loop's time base).
+fn trajectory_section<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> std::result::Result<TrajectorySpec, D::Error> {
+    use serde::de::Error as _;
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Section {
+        start_counts: Option<f64>,
+        segments: Option<Vec<crate::trajectory::Segment>>,
+        sample_time_s: Option<toml::Value>,
+    }
+    let section = Section::deserialize(deserializer)?;
+    if section.sample_time_s.is_some() {
+        return Err(D::Error::custom(
+            "[trajectory] sample_time_s is not an option: the reference is sampled at the \
+             data's sample time (the T of the data file), so the designs, the prediction and \
+             the rig run on one time base; remove the key",
+        ));
+    }
+    let brief = TrajectorySpec::brief();
+    Ok(TrajectorySpec {
+        start_counts: section.start_counts.unwrap_or(brief.start_counts),
+        segments: section.segments.unwrap_or(brief.segments),
+    })
+}
+
 impl RunConfig {
     /// Parses a TOML configuration, refusing unknown keys.
     pub fn from_toml_str(text: &str) -> Result<Self> {
@@ -336,8 +366,7 @@ tolerance_pct = 2.0           # recommendation: lowest sensible order within thi
 # choose = "arx4i"            # use this model instead of the recommended one
 
 [trajectory]                  # the brief's reference: three cubic moves and a hold
-start_counts = 0.0
-sample_time_s = 0.04
+start_counts = 0.0            # sampled at the data's sample time (T of the data file)
 segments = [
   { kind = "move", to_counts = 1000.0, duration_s = 1.0 },
   { kind = "move", to_counts = -1000.0, duration_s = 2.0 },
@@ -390,6 +419,20 @@ mod tests {
              `servolab config init -o servolab.example.toml --force`",
             path.display()
         );
+    }
+
+    /// `[trajectory]` may give one key (the other is the brief's); `sample_time_s` is refused
+    /// with the reason, whatever its value.
+    #[test]
+    fn trajectory_keys_are_optional_and_sample_time_is_refused() {
+        let c = RunConfig::from_toml_str("[trajectory]\nstart_counts = 5.0\n").unwrap();
+        assert_eq!(c.trajectory.start_counts, 5.0);
+        assert_eq!(c.trajectory.segments, TrajectorySpec::brief().segments);
+        for value in ["0.04", "0", "-1", "1e308", "\"x\""] {
+            let text = format!("[trajectory]\nsample_time_s = {value}\n");
+            let e = RunConfig::from_toml_str(&text).unwrap_err().to_string();
+            assert!(e.contains("sample_time_s is not an option"), "{value}: {e}");
+        }
     }
 
     #[test]

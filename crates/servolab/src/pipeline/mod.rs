@@ -33,31 +33,31 @@
 //! machine-dependent enters the results.
 
 pub mod config;
+pub mod stages;
 
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::closed_loop::LoopOptions;
-use crate::controller::{Controller, ControllerKind};
+use crate::controller::ControllerKind;
 use crate::data::ExperimentSet;
 use crate::data::mat::{MatCompression, read_mat, write_seed_mat};
-use crate::design::analytic::{AnalyticDesign, design};
-use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
-use crate::design::evaluate::{DesignEvaluation, evaluate_design};
+use crate::design::analytic::AnalyticDesign;
+use crate::design::bandwidth::TrajectoryBandwidth;
+use crate::design::evaluate::DesignEvaluation;
 use crate::design::files::{DesignFile, DesignMethod, MFile};
-use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
+use crate::design::root_locus::RootLocus;
 use crate::design::targets::{PoleTarget, ZPlaneGrid, default_z_plane_grid};
-use crate::design::tune::{Progress as TuneProgress, TuneOptions, TuneResult, tune};
+use crate::design::tune::Progress as TuneProgress;
 use crate::error::{Error, Result};
 use crate::identify::structure::{DataSelection, Variant};
 use crate::identify::{Identification, IdentifyOptions, OrderRange, identify};
-use crate::lab::evaluate::{EvaluationOptions, LabEvaluation, evaluate_on_rig};
+use crate::lab::evaluate::LabEvaluation;
 use crate::lab::experiment::{ExperimentSidecar, run_lab_experiments};
 use crate::lab::rig::RigParameters;
 use crate::lti::{Discrete, TransferFunction};
 use crate::model_file::{ModelFile, ModelSource};
-use crate::trajectory::{Trajectory, build_trajectory};
+use crate::trajectory::Trajectory;
 
 pub use config::RunConfig;
 
@@ -112,6 +112,8 @@ pub struct DesignOutcome {
     pub predicted: DesignEvaluation,
     /// The root locus of the loop shape D(z)G(z)/K over the gain.
     pub root_locus: RootLocus,
+    /// The pole-placement details (placed designs).
+    pub analytic: Option<AnalyticDesign>,
     /// The tuner's summary (tuned designs).
     pub tuning: Option<TuningSummary>,
     /// The run on the virtual rig, when the lab stage ran.
@@ -144,6 +146,16 @@ pub struct TuningSummary {
     pub rms_per_model_counts: Vec<f64>,
     /// The RMS-versus-peak-|v| front of the global stage.
     pub pareto_front: Vec<crate::design::tune::ParetoPoint>,
+    /// The best objective RMS of the global stage, before refinement, counts.
+    pub global_best_rms_error_counts: f64,
+    /// Objective evaluations of the local refinement.
+    pub local_evaluations: usize,
+    /// How the global stage sampled the box.
+    pub sampling: crate::design::tune::Sampling,
+    /// Its seed.
+    pub seed: u64,
+    /// Every figure of the best design over the model set.
+    pub best_score: crate::design::tune::Score,
 }
 
 /// A model of the tuners' set.
@@ -186,6 +198,8 @@ pub struct RunResult {
     pub failures: Vec<DesignFailure>,
     /// The rig of the lab figures (`None` when the lab stage did not run).
     pub lab_rig: Option<LabRig>,
+    /// The lab rig's sample time, seconds (a generic rig takes the data's).
+    pub lab_sample_time_s: Option<f64>,
 }
 
 /// An output file: its path relative to the output folder and its bytes.
@@ -197,147 +211,58 @@ pub struct OutputFile {
     pub bytes: Vec<u8>,
 }
 
-/// Runs the whole job (module doc).
+/// Runs the whole job (module doc): each stage is one call.
+///
+/// # Errors
+/// A bad configuration, unreadable data, a failed identification, a trajectory that does not fit
+/// the data's sample time, a design stage that fails for a reason other than an infeasible
+/// tuning (which is recorded in [`RunResult::failures`]), a rig whose sample time is not the
+/// designs'.
 pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunResult> {
     config.validate()?;
     progress.stage("data");
     let (data_source, data, data_rig) = load_data(config)?;
-    let t = data.sample_time_s();
-
     progress.stage("identification");
     let identification = identify(&data, &identify_options(config))?;
     let (model, model_set) = choose_models(config, &identification)?;
-    let plant = model.plant.clone();
-
     progress.stage("trajectory");
-    let trajectory = build_trajectory(&crate::trajectory::TrajectorySpec {
-        sample_time_s: t,
-        ..config.trajectory.clone()
-    })?;
-    let bandwidth =
-        trajectory_bandwidth(&trajectory.position_counts, t, ContentFractions::default())?;
-    let target = PoleTarget::new(
-        config.design.damping_ratio,
-        config
-            .design
-            .natural_frequency_rad_s
-            .unwrap_or(bandwidth.suggested_natural_frequency_rad_s),
-    )?;
-    let loop_options = LoopOptions {
-        command_limit_v: config.design.command_limit_v,
-        ..LoopOptions::default()
+    let time_base = Discrete::new(data.sample_time_s())?;
+    let reference = stages::reference_stage(config, time_base)?;
+    let loop_options = stages::loop_options(config);
+    let inputs = stages::DesignInputs {
+        plant: &model.plant,
+        models: model_set.iter().map(|m| m.plant.clone()).collect(),
+        reference: &reference.trajectory.position_counts,
+        target: reference.target,
+        loop_options,
     };
-    let reference = &trajectory.position_counts;
-
-    let mut analytic = Vec::new();
-    for &kind in &config.design.forms {
-        progress.stage(&format!("design: {kind} by pole placement"));
-        let a = design(&plant, kind, &target)?;
-        let outcome = outcome_of_analytic(&plant, &a, reference, &loop_options)?;
-        analytic.push((a, outcome));
-    }
-    // Tuned forms smallest first, so that each can start from the tuned designs of the forms it
-    // contains (Controller::embed_in): a PIDlead is no worse than the lead it contains.
-    let mut to_tune: Vec<ControllerKind> = config
-        .design
-        .forms
-        .iter()
-        .copied()
-        .filter(|k| config.design.tuned_forms.contains(k))
-        .collect();
-    to_tune.sort_by_key(|k| nesting_rank(*k));
-    let models: Vec<_> = model_set.iter().map(|m| m.plant.clone()).collect();
-    let mut tuned: Vec<(
-        ControllerKind,
-        std::result::Result<DesignOutcome, DesignFailure>,
-    )> = Vec::new();
-    for kind in to_tune {
-        progress.stage(&format!("design: {kind} tuned"));
-        let own = analytic
-            .iter()
-            .find(|(a, _)| a.kind == kind)
-            .map(|(a, _)| a.controller);
-        let smaller = tuned
-            .iter()
-            .filter_map(|(_, t)| t.as_ref().ok())
-            .filter_map(|d| {
-                d.predicted
-                    .controller
-                    .embed_in(kind, WARM_START_INTEGRATOR_OFFSET)
-            });
-        let candidates: Vec<Controller> = own.into_iter().chain(smaller).collect();
-        let options = tune_options(
-            config,
-            kind,
-            &plant,
-            reference,
-            &candidates,
-            &models,
-            &loop_options,
-        )?;
-        let outcome = match tune(&models, reference, &loop_options, &options, progress) {
-            Ok(result) => Ok(outcome_of_tuned(&plant, &result, reference, &loop_options)?),
-            // A form the tuner cannot satisfy is a finding of the run, not its end.
-            Err(e @ Error::NoFeasibleDesign { .. }) => Err(DesignFailure {
-                kind,
-                method: DesignMethod::Tuned,
-                reason: e.to_string(),
-            }),
-            Err(e) => return Err(e),
-        };
-        tuned.push((kind, outcome));
-    }
-    // Designs and failures in the configured order of the forms, each form's tuned design after
-    // its pole-placement one.
-    let mut designs = Vec::new();
-    let mut failures = Vec::new();
-    for (a, outcome) in analytic {
-        designs.push(outcome);
-        if let Some(i) = tuned.iter().position(|(k, _)| *k == a.kind) {
-            match tuned.remove(i).1 {
-                Ok(d) => designs.push(d),
-                Err(f) => failures.push(f),
-            }
-        }
-    }
-    mark_submitted(&mut designs);
-
+    let mut stage = stages::design_stage(config, &inputs, progress)?;
     let lab_rig = lab_rig_choice(config, &data_source);
-    if let Some(which) = &lab_rig {
-        progress.stage("lab evaluation");
-        let rig = match (which, &data_rig) {
-            (LabRig::DataRig, Some(rig)) => rig.clone(),
-            _ => generic_rig(config)?,
-        };
-        let options = EvaluationOptions {
-            command_limit_v: config.design.command_limit_v,
-            travel_limit_counts: config.lab.travel_limit_counts,
-        };
-        for d in &mut designs {
-            d.lab = Some(evaluate_on_rig(
-                &rig,
-                &d.predicted.controller,
-                reference,
-                &options,
-            )?);
+    let lab_sample_time_s = match &lab_rig {
+        Some(which) => {
+            progress.stage("lab evaluation");
+            let rig = stages::lab_rig(config, which, data_rig, time_base)?;
+            stages::lab_stage(config, &rig, &mut stage.designs, inputs.reference)?;
+            Some(rig.timing.sample_time_s)
         }
-    }
-
+        None => None,
+    };
     Ok(RunResult {
         config: config.clone(),
         version: env!("CARGO_PKG_VERSION").into(),
         data_source,
+        z_plane_grid: default_z_plane_grid(data.sample_time_s())?,
         data,
         identification,
         model,
         model_set,
-        trajectory,
-        bandwidth,
-        target,
-        z_plane_grid: default_z_plane_grid(t)?,
-        designs,
-        failures,
+        trajectory: reference.trajectory,
+        bandwidth: reference.bandwidth,
+        target: reference.target,
+        designs: stage.designs,
+        failures: stage.failures,
         lab_rig,
+        lab_sample_time_s,
     })
 }
 
@@ -430,133 +355,6 @@ fn choose_models(config: &RunConfig, id: &Identification) -> Result<(ModelFile, 
         }
     }
     Ok((model, set))
-}
-
-/// Offset δ of the integrator-cancelling zero of a warm start (Controller::embed_in).
-const WARM_START_INTEGRATOR_OFFSET: f64 = 1e-4;
-
-/// Forms in an order where every form comes after the forms it contains.
-fn nesting_rank(kind: ControllerKind) -> u8 {
-    match kind {
-        ControllerKind::P => 0,
-        ControllerKind::Pd => 1,
-        ControllerKind::Pi => 2,
-        ControllerKind::Lead => 3,
-        ControllerKind::Pid => 4,
-        ControllerKind::PidLead => 5,
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn tune_options(
-    config: &RunConfig,
-    kind: ControllerKind,
-    plant: &TransferFunction<Discrete>,
-    reference: &[f64],
-    starts: &[Controller],
-    models: &[TransferFunction<Discrete>],
-    loop_options: &LoopOptions,
-) -> Result<TuneOptions> {
-    let mut options = TuneOptions::for_plant(kind, plant, reference)?;
-    options.candidates = config.design.candidates;
-    options.seed = config.design.seed;
-    options.robustness = config.design.robustness;
-    options.constraints = config.design.constraints;
-    // Refine the pole-placement design and the warm starts too, those stable on every model.
-    let stable_everywhere = |start: &Controller| {
-        models.iter().all(|g| {
-            crate::closed_loop::LoopKernel::new(g, start, loop_options).is_ok()
-                && start
-                    .transfer_function(g.sample_time_s())
-                    .and_then(|d| d.series(g))
-                    .and_then(|l| l.unity_feedback())
-                    .and_then(|t| t.poles())
-                    .is_ok_and(|p| p.iter().all(|z| z.norm() < 1.0))
-        })
-    };
-    for start in starts {
-        if start.kind() == kind && stable_everywhere(start) && !options.starts.contains(start) {
-            options.starts.push(*start);
-        }
-    }
-    Ok(options)
-}
-
-fn outcome_of_analytic(
-    plant: &TransferFunction<Discrete>,
-    a: &AnalyticDesign,
-    reference: &[f64],
-    options: &LoopOptions,
-) -> Result<DesignOutcome> {
-    Ok(DesignOutcome {
-        kind: a.kind,
-        method: DesignMethod::Analytic,
-        rule: format!(
-            "pole placement at ζ = {:.3}, ωn = {:.3} rad/s: {}",
-            a.target.damping_ratio, a.target.natural_frequency_rad_s, a.rule
-        ),
-        predicted: evaluate_design(plant, &a.controller, reference, options)?,
-        root_locus: locus_of(plant, &a.controller)?,
-        tuning: None,
-        lab: None,
-        submitted: false,
-    })
-}
-
-fn outcome_of_tuned(
-    plant: &TransferFunction<Discrete>,
-    tuned: &TuneResult,
-    reference: &[f64],
-    options: &LoopOptions,
-) -> Result<DesignOutcome> {
-    let score = &tuned.best_score;
-    Ok(DesignOutcome {
-        kind: tuned.kind,
-        method: DesignMethod::Tuned,
-        rule: format!(
-            "tuned: lowest {} RMS over {} model(s) of {} candidates, then COBYLA, subject to the \
-             constraints",
-            match tuned.options.robustness {
-                crate::design::tune::Robustness::WorstCase => "worst-case",
-                crate::design::tune::Robustness::Mean => "mean",
-            },
-            score.rms_per_model_counts.len(),
-            tuned.candidates_evaluated
-        ),
-        predicted: evaluate_design(plant, &tuned.best, reference, options)?,
-        root_locus: locus_of(plant, &tuned.best)?,
-        tuning: Some(TuningSummary {
-            candidates_evaluated: tuned.candidates_evaluated,
-            candidates_passing_cheap_checks: tuned.candidates_passing_cheap_checks,
-            objective_rms_error_counts: score.rms_error_counts,
-            rms_per_model_counts: score.rms_per_model_counts.clone(),
-            pareto_front: tuned.pareto_front.clone(),
-        }),
-        lab: None,
-        submitted: false,
-    })
-}
-
-fn locus_of(plant: &TransferFunction<Discrete>, controller: &Controller) -> Result<RootLocus> {
-    let shape = controller
-        .unit_gain_transfer_function(plant.sample_time_s())?
-        .series(plant)?;
-    root_locus(&shape, &RootLocusOptions::default())
-}
-
-/// The submitted design of each form: the tuned one when there is one, else pole placement.
-fn mark_submitted(designs: &mut [DesignOutcome]) {
-    for kind in ControllerKind::ALL {
-        let tuned = designs
-            .iter()
-            .position(|d| d.kind == kind && d.method == DesignMethod::Tuned);
-        let analytic = designs
-            .iter()
-            .position(|d| d.kind == kind && d.method == DesignMethod::Analytic);
-        if let Some(i) = tuned.or(analytic) {
-            designs[i].submitted = true;
-        }
-    }
 }
 
 fn lab_rig_choice(config: &RunConfig, source: &DataSource) -> Option<LabRig> {

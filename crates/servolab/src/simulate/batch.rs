@@ -4,21 +4,14 @@
 //! [`ControllerKind::parameter_names`]) around one plant on one reference and returns its
 //! figures. It is the engine of the tuner's global stage (10⁶ candidates and more).
 //!
-//! **Identical to the single-run simulator, by construction.** The candidates are laid out as a
-//! structure of arrays, `LANES` candidates per lane group, and pushed through the *same* generic
-//! kernel as the single-run direct simulator [`crate::closed_loop::simulate_direct`]
-//! (`closed_loop::run_direct`, written once over a lane type: the plant's and the controller's
-//! difference equations, DOMAIN.md's loop word for word). The controller's coefficients come from
-//! the same expressions as [`Controller::difference_equation`] (a test checks them bit for bit),
-//! and every lane operation is the IEEE operation of the scalar code (no fused multiply-add: Rust
-//! never contracts). So each lane's figures are bit for bit those of `simulate_direct` (a test
-//! checks every figure with `==`). [`LoopKernel`], the single-run simulator behind
-//! `simulate_closed_loop`, sums the same loop in another order (its loop form has the shorter
-//! dependency chain one run needs; the direct form has the fewer operations many runs side by
-//! side need), so it agrees to rounding: to 1e-9 relative on stable loops that do not saturate
-//! (the same test). A saturating loop around an unstable controller can be chaotic, and there two
-//! summation orders may part ways; the tuner only screens with this evaluator and scores its
-//! finalists with `LoopKernel` and the stability margins.
+//! **Identical to the single run, by construction.** The candidates are laid out as a structure
+//! of arrays, `LANES` candidates per lane group, and pushed through the *same* generic kernel as
+//! the single run [`Simulation`] (`simulate::kernel::run_loop`, written once over a lane type,
+//! with the same plant and controller difference equations). The controller's coefficients come
+//! from the same expressions as [`Controller::difference_equation`] (`controller::lag_coefficients`,
+//! written once over a lane type), and every lane operation is the IEEE operation of the scalar
+//! code (no fused multiply-add: Rust never contracts). So each lane's figures are bit for bit
+//! those of the single run (a test checks every figure with `==` on every form).
 //!
 //! The single-run kernel stops at the first sample where |y| leaves the divergence bound or v is
 //! not finite. The lanes cannot stop one by one, so the batch kernel runs all samples and keeps
@@ -47,12 +40,12 @@
 //! variants reuse the caller's output vector.
 //!
 //! ```
-//! use servolab::closed_loop::LoopOptions;
+//! use servolab::simulate::LoopOptions;
 //! use servolab::controller::ControllerKind;
-//! use servolab::design::batch::{BatchEvaluator, Figures};
-//! let plant = servolab::nominal::g1_zoh(0.04).unwrap();
+//! use servolab::simulate::batch::{BatchEvaluator, Figures};
+//! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let r = servolab::trajectory::build_trajectory(
-//!     &servolab::trajectory::TrajectorySpec::seed_reference()).unwrap().position_counts;
+//!     &servolab::trajectory::TrajectorySpec::brief()).unwrap().position_counts;
 //! let batch = BatchEvaluator::new(&plant, ControllerKind::Lead, &r, &LoopOptions::default()).unwrap();
 //! // two leads: (a, b, K) rows
 //! let scores = batch.evaluate(&[-0.6, -0.92, 0.004, -0.5, -0.984, 0.02], Figures::Search).unwrap();
@@ -63,15 +56,17 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::closed_loop::{
-    Accumulators, AllMetrics, DirectCoefficients, Lane, LoopKernel, LoopMetrics, LoopOptions,
-    MetricSet, Outcome, Sink, chatter_from_sum, max, plant_lag_polynomials, run_direct,
-    simulate_direct_figures, with_fixed_orders,
-};
-use crate::controller::{Controller, ControllerKind};
+use crate::controller::{Controller, ControllerKind, lag_coefficients};
 use crate::error::{Error, Result};
 use crate::lti::{Discrete, TransferFunction};
 pub use crate::simd::{InstructionSet, available_instruction_sets, instruction_set};
+use crate::simulate::kernel::{Sink, run_from_rest};
+use crate::simulate::lane::{Lane, max};
+use crate::simulate::linear::{FixedForm, FixedPlant, with_fixed_orders};
+use crate::simulate::metrics::{
+    Accumulators, AllMetrics, LoopMetrics, MetricSet, RmsAndPeak, SearchMetrics, chatter_from_sum,
+};
+use crate::simulate::{LoopOptions, Outcome, Simulation};
 
 /// Candidates per lane group: 24 doubles are three AVX-512 registers (six AVX2, twelve SSE2),
 /// three independent dependency chains per sample, enough to hide the latency of one sample's
@@ -93,7 +88,7 @@ pub enum Figures {
 /// The result of one candidate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CandidateScore {
-    /// Completed or diverged (as `LoopKernel` would report it).
+    /// Completed or diverged (as the single run reports it).
     pub outcome: Outcome,
     /// The figures of a completed run; with [`Figures::RmsAndPeak`] and [`Figures::Search`] the
     /// figures not kept are zero.
@@ -125,7 +120,10 @@ pub struct BatchEvaluator {
 
 impl BatchEvaluator {
     /// Prepares `plant` (strictly proper), controller form `kind`, `reference` (counts) and
-    /// `options`, checked as `LoopKernel::new` and `LoopKernel::run` check them.
+    /// `options`, checked as [`Simulation::new`] and [`Simulation::run`] check them.
+    ///
+    /// # Errors
+    /// The errors of [`Simulation::new`] and [`Simulation::run`].
     pub fn new(
         plant: &TransferFunction<Discrete>,
         kind: ControllerKind,
@@ -141,15 +139,16 @@ impl BatchEvaluator {
                 .map(|n| (*n, 0.0))
                 .collect::<Vec<_>>(),
         )?;
-        LoopKernel::new(plant, &probe, options)?.run(reference)?;
-        let (a_q, b_q) = plant_lag_polynomials(plant);
+        let probe = Simulation::new(plant, &probe, options)?;
+        probe.figures(reference)?;
+        let (plant_a, plant_b) = probe.plant_coefficients();
         let peak_r = reference.iter().fold(0.0, |m: f64, r| m.max(r.abs()));
         let margin = 0.5 * (options.divergence_bound_counts - peak_r);
         Ok(BatchEvaluator {
             kind,
             plant: plant.clone(),
-            plant_a: a_q[1..].to_vec(),
-            plant_b: b_q[1..].to_vec(),
+            plant_a: plant_a.to_vec(),
+            plant_b: plant_b.to_vec(),
             reference: reference.to_vec(),
             options: *options,
             suspect_sum_sq: if margin > 0.0 { margin * margin } else { 0.0 },
@@ -271,7 +270,7 @@ impl BatchEvaluator {
         for (j, lane) in params.iter_mut().enumerate().take(p) {
             *lane = Lanes(std::array::from_fn(|i| rows[(i.min(count - 1)) * p + j]));
         }
-        let (f_q, c_q, len) = controller_lag_polynomials(self.kind, &params[..p]);
+        let (f_q, c_q, len) = lag_coefficients(self.kind, &params[..p]);
         let result = run_group::<M>(
             self.instruction_set,
             (&self.plant_a, &self.plant_b),
@@ -298,14 +297,14 @@ impl BatchEvaluator {
         }
     }
 
-    /// The single-run answer of [`crate::closed_loop::simulate_direct`] for one candidate (used
+    /// The single-run answer of [`Simulation::figures`] for one candidate (used
     /// for suspects and unspecialized orders).
     fn single_run(&self, row: &[f64]) -> CandidateScore {
         let names = self.kind.parameter_names();
         let params: Vec<(&str, f64)> = names.iter().copied().zip(row.iter().copied()).collect();
         let run = Controller::from_parameters(self.kind, &params)
-            .and_then(|c| LoopKernel::new(&self.plant, &c, &self.options))
-            .map(|k| simulate_direct_figures(&k, &self.reference));
+            .and_then(|c| Simulation::new(&self.plant, &c, &self.options))
+            .map(|s| s.figures_unchecked(&self.reference));
         match run {
             Ok((outcome, metrics)) => CandidateScore { outcome, metrics },
             // Inputs were validated in `new` and `check_rows`; nothing else can fail.
@@ -338,58 +337,6 @@ fn lane_metrics(acc: &Accumulators<Lanes>, i: usize, n: usize) -> LoopMetrics {
         saturated_fraction: acc.saturated.0[i] / count,
         chatter_v: chatter_from_sum(acc.chatter_sum_sq.0[i], n),
     }
-}
-
-/// RMS and peak |v|.
-struct RmsAndPeak;
-impl MetricSet for RmsAndPeak {
-    const ERROR_PEAK: bool = false;
-    const APPLIED_PEAK: bool = false;
-    const SATURATION: bool = false;
-    const CHATTER: bool = false;
-}
-
-/// RMS, peak |v| and chatter.
-struct SearchMetrics;
-impl MetricSet for SearchMetrics {
-    const ERROR_PEAK: bool = false;
-    const APPLIED_PEAK: bool = false;
-    const SATURATION: bool = false;
-    const CHATTER: bool = true;
-}
-
-/// F = [1, a1, …] and C = [b0, b1, …] of the controller's difference equation, lane by lane,
-/// with exactly the expressions of [`Controller::difference_equation`] (a test compares them bit
-/// for bit): the monic D(z)/K, its numerator scaled by K and delayed to the denominator's degree.
-/// Returns F, C and their length (the first `len` entries are used).
-#[inline(always)]
-fn controller_lag_polynomials<L: Lane>(kind: ControllerKind, p: &[L]) -> ([L; 3], [L; 3], usize) {
-    let (one, zero) = (L::splat(1.0), L::splat(0.0));
-    let (num, den, num_len, den_len): ([L; 3], [L; 3], usize, usize) = match kind {
-        ControllerKind::P => ([one, zero, zero], [one, zero, zero], 1, 1),
-        ControllerKind::Pi => ([one, p[0], zero], [one, L::splat(-1.0), zero], 2, 2),
-        ControllerKind::Lead => ([one, p[1], zero], [one, p[0], zero], 2, 2),
-        ControllerKind::Pd => ([one, p[0], zero], [one, L::splat(0.0), zero], 2, 2),
-        ControllerKind::Pid => (
-            [one, p[0], p[1]],
-            [one, L::splat(-1.0), L::splat(0.0)],
-            3,
-            3,
-        ),
-        ControllerKind::PidLead => (
-            [one, p[1], p[2]],
-            [one, p[0].sub(one), p[0].mul(L::splat(-1.0))],
-            3,
-            3,
-        ),
-    };
-    let k = p[p.len() - 1];
-    let delay = den_len - num_len;
-    let mut c_q = [zero; 3];
-    for (i, c) in num.iter().enumerate().take(num_len) {
-        c_q[i + delay] = k.mul(*c);
-    }
-    (den, c_q, den_len)
 }
 
 /// `LANES` runs side by side.
@@ -486,64 +433,64 @@ fn run_group<M: MetricSet>(
     reference: &[f64],
     limit: f64,
 ) -> GroupResult {
-    macro_rules! dispatch {
-        ($(($np:literal, $nv:literal, $nc:literal)),*) => {
-            match (plant_a.len(), len) {
-                $(($np, $nc) => {
-                    let c = DirectCoefficients::<Lanes, $np, $nc> {
-                        plant_a: std::array::from_fn(|i| plant_a[i]),
-                        plant_b: std::array::from_fn(|i| plant_b[i]),
-                        controller_c: std::array::from_fn(|i| c_q[i]),
-                        controller_f: std::array::from_fn(|i| f_q[i]),
-                    };
-                    Some(run_dispatched::<M, $np, $nc>(set, &c, reference, limit))
-                })*
-                _ => None,
-            }
-        };
+    macro_rules! fixed {
+        ($np:literal, $nc:literal) => {{
+            let plant = FixedPlant::<$np>::from_slices(plant_a, plant_b);
+            let form = FixedForm::<Lanes, $nc> {
+                c: std::array::from_fn(|i| c_q[i]),
+                f: std::array::from_fn(|i| f_q[i]),
+            };
+            Some(run_dispatched::<M, $np, $nc>(
+                set, &plant, &form, reference, limit,
+            ))
+        }};
     }
-    with_fixed_orders!(dispatch)
+    with_fixed_orders!(plant_a.len(), len, fixed, None)
 }
 
 /// The kernel body shared by every instruction set.
 #[inline(always)]
 fn run_portable<M: MetricSet, const NP: usize, const NC: usize>(
-    c: &DirectCoefficients<Lanes, NP, NC>,
+    plant: &FixedPlant<NP>,
+    form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
     let mut sink = LastSink {
         last_v: Lanes::splat(0.0),
     };
-    let (acc, _) = run_direct::<Lanes, M, _, NP, NC>(c, reference, limit, &mut sink);
+    let (acc, _) = run_from_rest::<Lanes, _, _, M, _>(plant, form, reference, limit, &mut sink);
     (acc, sink.last_v)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn run_avx512<M: MetricSet, const NP: usize, const NC: usize>(
-    c: &DirectCoefficients<Lanes, NP, NC>,
+    plant: &FixedPlant<NP>,
+    form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
-    run_portable::<M, NP, NC>(c, reference, limit)
+    run_portable::<M, NP, NC>(plant, form, reference, limit)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_avx2<M: MetricSet, const NP: usize, const NC: usize>(
-    c: &DirectCoefficients<Lanes, NP, NC>,
+    plant: &FixedPlant<NP>,
+    form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
-    run_portable::<M, NP, NC>(c, reference, limit)
+    run_portable::<M, NP, NC>(plant, form, reference, limit)
 }
 
 /// Calls the copy of the kernel compiled for the detected instruction set.
 #[allow(unsafe_code)]
 fn run_dispatched<M: MetricSet, const NP: usize, const NC: usize>(
     set: InstructionSet,
-    c: &DirectCoefficients<Lanes, NP, NC>,
+    plant: &FixedPlant<NP>,
+    form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
 ) -> (Accumulators<Lanes>, Lanes) {
@@ -553,18 +500,18 @@ fn run_dispatched<M: MetricSet, const NP: usize, const NC: usize>(
         // sound exactly when the processor has AVX-512F. `set` is AVX-512 only if
         // `available_instruction_sets` found it with `is_x86_feature_detected!("avx512f")`
         // (`instruction_set` and `with_instruction_set` both go through it).
-        InstructionSet::Avx512 => unsafe { run_avx512::<M, NP, NC>(c, reference, limit) },
+        InstructionSet::Avx512 => unsafe { run_avx512::<M, NP, NC>(plant, form, reference, limit) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, with AVX2 detected by `is_x86_feature_detected!("avx2")`.
-        InstructionSet::Avx2 => unsafe { run_avx2::<M, NP, NC>(c, reference, limit) },
-        _ => run_portable::<M, NP, NC>(c, reference, limit),
+        InstructionSet::Avx2 => unsafe { run_avx2::<M, NP, NC>(plant, form, reference, limit) },
+        _ => run_portable::<M, NP, NC>(plant, form, reference, limit),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closed_loop::clip;
+    use crate::simulate::clip;
 
     #[test]
     fn clip_select_is_clip() {
@@ -595,29 +542,30 @@ mod tests {
         assert!(clip_select(f64::NAN, limit).is_nan() && clip(f64::NAN, limit).is_nan());
     }
 
-    /// Every figure of every candidate equals the single-run direct simulator's
-    /// (`simulate_direct`), bit for bit, for all six forms on a second- and a third-order plant,
-    /// stable and unstable candidates alike, including a short last lane group and an order
-    /// without a specialization. The stable, unsaturated ones also agree with the loop-form
-    /// `simulate_closed_loop` to rounding.
+    /// Every figure of every candidate equals the single run's ([`Simulation::run`], which
+    /// stores the signals, and [`Simulation::figures`]), bit for bit, for all six forms on a
+    /// second- and a third-order plant, stable and unstable candidates alike, including a short
+    /// last lane group and an order without a specialization; every instruction set gives the
+    /// same numbers.
     #[test]
     fn batch_equals_single_runs() {
         use rand_chacha::ChaCha8Rng;
         use rand_chacha::rand_core::{Rng, SeedableRng};
-        let g1 = crate::nominal::g1_zoh(0.04).unwrap();
+        let g1 = crate::brief::g1_zoh(0.04).unwrap();
         let g3 = g1
             .series(&TransferFunction::discrete(&[0.3], &[1.0, -0.7], 0.04).unwrap())
             .unwrap();
         let g5 = g3.series(&g3.scale(1e-4).unwrap()).unwrap(); // order 6: no specialization
         let reference = crate::trajectory::build_trajectory(
-            &crate::trajectory::TrajectorySpec::seed_reference(),
+            &crate::trajectory::TrajectorySpec::brief(),
+            g1.time_base(),
         )
         .unwrap()
         .position_counts;
         let mut rng = ChaCha8Rng::seed_from_u64(6);
         let mut uniform =
             |lo: f64, hi: f64| lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let (mut diverged, mut compared) = (0, 0);
+        let (mut diverged, mut completed) = (0, 0);
         let wide_open = LoopOptions {
             command_limit_v: 1e300,
             divergence_bound_counts: 1e6,
@@ -646,7 +594,6 @@ mod tests {
                 let scores = batch.evaluate(&rows, Figures::All).unwrap();
                 let serial = batch.evaluate_serial(&rows, Figures::All).unwrap();
                 assert_eq!(scores, serial);
-                // Every instruction set gives the same numbers.
                 for &set in available_instruction_sets() {
                     let other = batch.clone().with_instruction_set(set).unwrap();
                     assert_eq!(
@@ -663,32 +610,14 @@ mod tests {
                         .zip(rows[i * p..(i + 1) * p].iter().copied())
                         .collect();
                     let c = Controller::from_parameters(kind, &params).unwrap();
-                    let kernel = LoopKernel::new(plant, &c, &options).unwrap();
-                    let run = crate::closed_loop::simulate_direct(&kernel, &reference).unwrap();
+                    let single = Simulation::new(plant, &c, &options).unwrap();
+                    let run = single.run(&reference).unwrap();
                     assert_eq!(score.outcome, run.outcome, "{c}");
                     assert_eq!(score.metrics, run.metrics, "{c}");
+                    let figures = single.figures(&reference).unwrap();
+                    assert_eq!((score.outcome, score.metrics), figures, "{c}");
                     diverged += usize::from(run.metrics.is_none());
-                    // The loop form: the same loop summed in another order (rounding only,
-                    // where the loop is well posed: stable and never saturating).
-                    let fast = kernel.run(&reference).unwrap();
-                    if let (Some(a), Some(b)) = (fast.metrics, run.metrics) {
-                        let stable = c
-                            .transfer_function(0.04)
-                            .and_then(|d| d.series(plant))
-                            .and_then(|l| l.unity_feedback())
-                            .and_then(|t| t.poles())
-                            .is_ok_and(|p| p.iter().all(|z| z.norm() < 0.99));
-                        if stable && b.saturated_fraction == 0.0 {
-                            let tol = 1e-9 * b.rms_error_counts.max(1.0);
-                            assert!(
-                                (a.rms_error_counts - b.rms_error_counts).abs() <= tol,
-                                "{c}: {} vs {}",
-                                a.rms_error_counts,
-                                b.rms_error_counts
-                            );
-                            compared += 1;
-                        }
-                    }
+                    completed += usize::from(run.metrics.is_some());
                 }
                 // The cheaper figure sets keep the same values of what they keep.
                 let search = batch.evaluate_serial(&rows, Figures::Search).unwrap();
@@ -703,12 +632,8 @@ mod tests {
             }
         }
         assert!(
-            diverged > 10,
-            "the test must exercise diverging candidates ({diverged})"
-        );
-        assert!(
-            compared > 10,
-            "the test must compare stable candidates with the loop form ({compared})"
+            diverged > 10 && completed > 10,
+            "the test must exercise diverging ({diverged}) and completed ({completed}) candidates"
         );
     }
 
@@ -730,7 +655,7 @@ mod tests {
             let de = Controller::from_parameters(kind, &params)
                 .unwrap()
                 .difference_equation();
-            let (f, c, len) = controller_lag_polynomials::<f64>(kind, values);
+            let (f, c, len) = lag_coefficients::<f64>(kind, values);
             assert_eq!(&c[..len], &de.b[..], "{kind}");
             assert_eq!(&f[1..len], &de.a[..], "{kind}");
             assert_eq!(f[0], 1.0);

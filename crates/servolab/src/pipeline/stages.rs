@@ -1,0 +1,356 @@
+//! The stages of [`super::run_pipeline`] after identification, each one call: the reference and
+//! the design target, the designs (pole placement and tuning, shared with `servolab design`), and
+//! the lab evaluation.
+
+use crate::controller::{Controller, ControllerKind};
+use crate::design::analytic::{AnalyticDesign, design};
+use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
+use crate::design::evaluate::evaluate_design;
+use crate::design::files::DesignMethod;
+use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
+use crate::design::targets::PoleTarget;
+use crate::design::tune::{Robustness, TuneOptions, TuneResult, tune};
+use crate::error::{Error, Result};
+use crate::feedback::Loop;
+use crate::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
+use crate::lab::rig::RigParameters;
+use crate::lti::{Discrete, TransferFunction};
+use crate::pipeline::{DesignFailure, DesignOutcome, LabRig, Progress, RunConfig, TuningSummary};
+use crate::simulate::{LoopOptions, Simulation};
+use crate::trajectory::{Trajectory, build_trajectory};
+
+/// The reference on the loop's time base, its Fourier content, and the pole-placement target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceStage {
+    /// The sampled reference.
+    pub trajectory: Trajectory,
+    /// Its Fourier content and the suggested ωn.
+    pub bandwidth: TrajectoryBandwidth,
+    /// ζ from the configuration, ωn from it or suggested by the bandwidth.
+    pub target: PoleTarget,
+}
+
+/// The configured reference sampled on `time_base` (the data's), and the design target.
+///
+/// # Errors
+/// A segment that is not a whole multiple of T; a bad target.
+pub fn reference_stage(config: &RunConfig, time_base: Discrete) -> Result<ReferenceStage> {
+    let trajectory = build_trajectory(&config.trajectory, time_base)?;
+    let t = time_base.sample_time_s();
+    let bandwidth =
+        trajectory_bandwidth(&trajectory.position_counts, t, ContentFractions::default())?;
+    let wn = config.design.natural_frequency_rad_s;
+    let wn = wn.unwrap_or(bandwidth.suggested_natural_frequency_rad_s);
+    let target = PoleTarget::new(config.design.damping_ratio, wn)?;
+    Ok(ReferenceStage {
+        trajectory,
+        bandwidth,
+        target,
+    })
+}
+
+/// The loop's options from the configuration (its command limit).
+pub fn loop_options(config: &RunConfig) -> LoopOptions {
+    LoopOptions {
+        command_limit_v: config.design.command_limit_v,
+        ..LoopOptions::default()
+    }
+}
+
+/// What the design stage works on.
+#[derive(Debug, Clone)]
+pub struct DesignInputs<'a> {
+    /// The chosen model: designs are placed and evaluated on it.
+    pub plant: &'a TransferFunction<Discrete>,
+    /// The tuners' model set, the chosen model first.
+    pub models: Vec<TransferFunction<Discrete>>,
+    /// The reference, counts, on the plant's time base.
+    pub reference: &'a [f64],
+    /// The pole-placement target.
+    pub target: PoleTarget,
+    /// The loop's options.
+    pub loop_options: LoopOptions,
+}
+
+/// Every design of the run and the ones that could not be made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignStage {
+    /// In the order of `design.forms`, each form's tuned design after its pole placement.
+    pub designs: Vec<DesignOutcome>,
+    /// Tuned forms the tuner could not satisfy.
+    pub failures: Vec<DesignFailure>,
+}
+
+/// Pole placement for every configured form, then tuning of the tuned forms smallest first (so
+/// each can start from the tuned designs of the forms it contains, [`Controller::embed_in`]),
+/// then the submitted design of each form marked.
+///
+/// # Errors
+/// A design that fails for another reason than an infeasible tuning.
+pub fn design_stage(
+    config: &RunConfig,
+    inputs: &DesignInputs<'_>,
+    progress: &dyn Progress,
+) -> Result<DesignStage> {
+    let mut placed = Vec::new();
+    for &kind in &config.design.forms {
+        progress.stage(&format!("design: {kind} by pole placement"));
+        placed.push(design_by_placement(inputs, kind)?);
+    }
+    let mut to_tune: Vec<ControllerKind> = config.design.forms.clone();
+    to_tune.retain(|k| config.design.tuned_forms.contains(k));
+    to_tune.sort_by_key(|k| nesting_rank(*k));
+    let mut tuned: Vec<(
+        ControllerKind,
+        std::result::Result<DesignOutcome, DesignFailure>,
+    )> = Vec::new();
+    for kind in to_tune {
+        progress.stage(&format!("design: {kind} tuned"));
+        let starts = warm_starts(kind, &placed, &tuned);
+        let options = tune_options(config, kind, inputs, &starts)?;
+        tuned.push((kind, design_by_tuning(inputs, &options, progress)?));
+    }
+    let mut stage = DesignStage {
+        designs: Vec::new(),
+        failures: Vec::new(),
+    };
+    for outcome in placed {
+        let kind = outcome.kind;
+        stage.designs.push(outcome);
+        if let Some(i) = tuned.iter().position(|(k, _)| *k == kind) {
+            match tuned.remove(i).1 {
+                Ok(d) => stage.designs.push(d),
+                Err(f) => stage.failures.push(f),
+            }
+        }
+    }
+    mark_submitted(&mut stage.designs);
+    Ok(stage)
+}
+
+/// The pole-placement design of `kind` for the inputs' target, evaluated on the plant.
+///
+/// # Errors
+/// A target the form cannot reach; an evaluation that fails.
+pub fn design_by_placement(
+    inputs: &DesignInputs<'_>,
+    kind: ControllerKind,
+) -> Result<DesignOutcome> {
+    let a = design(inputs.plant, kind, &inputs.target)?;
+    outcome_of_analytic(inputs, &a)
+}
+
+/// The tuned design for `options` over the inputs' models, evaluated on the plant; a form the
+/// tuner cannot satisfy is a [`DesignFailure`] (a finding of the run, not its end).
+///
+/// # Errors
+/// A tuning or evaluation that fails for another reason.
+pub fn design_by_tuning(
+    inputs: &DesignInputs<'_>,
+    options: &TuneOptions,
+    progress: &dyn Progress,
+) -> Result<std::result::Result<DesignOutcome, DesignFailure>> {
+    match tune(
+        &inputs.models,
+        inputs.reference,
+        &inputs.loop_options,
+        options,
+        progress,
+    ) {
+        Ok(result) => Ok(Ok(outcome_of_tuned(inputs, &result)?)),
+        Err(e @ Error::NoFeasibleDesign { .. }) => Ok(Err(DesignFailure {
+            kind: options.parameter_box.kind,
+            method: DesignMethod::Tuned,
+            reason: e.to_string(),
+        })),
+        Err(e) => Err(e),
+    }
+}
+
+/// The rig of the lab stage: the rig that made the data, or the generic one (the configured rig
+/// file, or the default rig at the data's sample time).
+///
+/// # Errors
+/// An unreadable rig file; a rig file whose sample time is not the data's.
+pub fn lab_rig(
+    config: &RunConfig,
+    which: &LabRig,
+    data_rig: Option<RigParameters>,
+    time_base: Discrete,
+) -> Result<RigParameters> {
+    match (which, data_rig, &config.data.rig) {
+        (LabRig::DataRig, Some(rig), _) => Ok(rig),
+        (_, _, Some(path)) => RigParameters::read(path),
+        (_, _, None) => {
+            let mut rig = RigParameters::default();
+            rig.timing.sample_time_s = time_base.sample_time_s();
+            rig.timing.integration_step_s =
+                rig.timing.integration_step_s.min(rig.timing.sample_time_s);
+            rig.validate()?;
+            Ok(rig)
+        }
+    }
+}
+
+/// Every design run on `rig` over `reference`.
+///
+/// # Errors
+/// A rig whose sample time is not the designs'; a rig evaluation that fails.
+pub fn lab_stage(
+    config: &RunConfig,
+    rig: &RigParameters,
+    designs: &mut [DesignOutcome],
+    reference: &[f64],
+) -> Result<()> {
+    let options = EvaluationOptions {
+        command_limit_v: config.design.command_limit_v,
+        travel_limit_counts: config.lab.travel_limit_counts,
+    };
+    for d in designs {
+        let controller = d.predicted.sampled_controller();
+        d.lab = Some(evaluate_on_rig(rig, &controller, reference, &options)?);
+    }
+    Ok(())
+}
+
+/// Offset δ of the integrator-cancelling zero of a warm start (Controller::embed_in).
+const WARM_START_INTEGRATOR_OFFSET: f64 = 1e-4;
+
+/// Forms in an order where every form comes after the forms it contains.
+fn nesting_rank(kind: ControllerKind) -> u8 {
+    match kind {
+        ControllerKind::P => 0,
+        ControllerKind::Pd => 1,
+        ControllerKind::Pi => 2,
+        ControllerKind::Lead => 3,
+        ControllerKind::Pid => 4,
+        ControllerKind::PidLead => 5,
+    }
+}
+
+/// The starts a tuner of `kind` refines besides its own best: the form's pole-placement design
+/// and the tuned designs of the forms it contains.
+fn warm_starts(
+    kind: ControllerKind,
+    placed: &[DesignOutcome],
+    tuned: &[(
+        ControllerKind,
+        std::result::Result<DesignOutcome, DesignFailure>,
+    )],
+) -> Vec<Controller> {
+    let own = placed
+        .iter()
+        .find(|d| d.kind == kind)
+        .map(|d| d.predicted.controller);
+    let smaller = tuned
+        .iter()
+        .filter_map(|(_, t)| t.as_ref().ok())
+        .filter_map(|d| {
+            d.predicted
+                .controller
+                .embed_in(kind, WARM_START_INTEGRATOR_OFFSET)
+        });
+    own.into_iter().chain(smaller).collect()
+}
+
+/// The tuner's options from the configuration, with the starts that are stable on every model.
+fn tune_options(
+    config: &RunConfig,
+    kind: ControllerKind,
+    inputs: &DesignInputs<'_>,
+    starts: &[Controller],
+) -> Result<TuneOptions> {
+    let mut options = TuneOptions::for_plant(kind, inputs.plant, inputs.reference)?;
+    options.candidates = config.design.candidates;
+    options.seed = config.design.seed;
+    options.robustness = config.design.robustness;
+    options.constraints = config.design.constraints;
+    let stable_everywhere = |start: &Controller| {
+        inputs.models.iter().all(|g| {
+            Simulation::new(g, start, &inputs.loop_options).is_ok()
+                && Loop::at_plant_rate(start, g)
+                    .and_then(|l| l.stability())
+                    .is_ok_and(|s| s.stable)
+        })
+    };
+    for start in starts {
+        if start.kind() == kind && stable_everywhere(start) && !options.starts.contains(start) {
+            options.starts.push(*start);
+        }
+    }
+    Ok(options)
+}
+
+fn outcome_of_analytic(inputs: &DesignInputs<'_>, a: &AnalyticDesign) -> Result<DesignOutcome> {
+    let (plant, reference) = (inputs.plant, inputs.reference);
+    Ok(DesignOutcome {
+        kind: a.kind,
+        method: DesignMethod::Analytic,
+        rule: format!(
+            "pole placement at ζ = {:.3}, ωn = {:.3} rad/s: {}",
+            a.target.damping_ratio, a.target.natural_frequency_rad_s, a.rule
+        ),
+        predicted: evaluate_design(plant, &a.controller, reference, &inputs.loop_options)?,
+        root_locus: locus_of(plant, &a.controller)?,
+        analytic: Some(a.clone()),
+        tuning: None,
+        lab: None,
+        submitted: false,
+    })
+}
+
+fn outcome_of_tuned(inputs: &DesignInputs<'_>, tuned: &TuneResult) -> Result<DesignOutcome> {
+    let (plant, reference) = (inputs.plant, inputs.reference);
+    let score = &tuned.best_score;
+    let robustness = match tuned.options.robustness {
+        Robustness::WorstCase => "worst-case",
+        Robustness::Mean => "mean",
+    };
+    Ok(DesignOutcome {
+        kind: tuned.kind,
+        method: DesignMethod::Tuned,
+        rule: format!(
+            "tuned: lowest {robustness} RMS over {} model(s) of {} candidates, then COBYLA, \
+             subject to the constraints",
+            score.rms_per_model_counts.len(),
+            tuned.candidates_evaluated
+        ),
+        predicted: evaluate_design(plant, &tuned.best, reference, &inputs.loop_options)?,
+        root_locus: locus_of(plant, &tuned.best)?,
+        analytic: None,
+        tuning: Some(TuningSummary {
+            candidates_evaluated: tuned.candidates_evaluated,
+            candidates_passing_cheap_checks: tuned.candidates_passing_cheap_checks,
+            objective_rms_error_counts: score.rms_error_counts,
+            rms_per_model_counts: score.rms_per_model_counts.clone(),
+            pareto_front: tuned.pareto_front.clone(),
+            global_best_rms_error_counts: tuned.global_best_score.rms_error_counts,
+            local_evaluations: tuned.local_evaluations,
+            sampling: tuned.options.sampling,
+            seed: tuned.options.seed,
+            best_score: tuned.best_score.clone(),
+        }),
+        lab: None,
+        submitted: false,
+    })
+}
+
+fn locus_of(plant: &TransferFunction<Discrete>, controller: &Controller) -> Result<RootLocus> {
+    let shape = Loop::unit_gain(controller, plant)?;
+    root_locus(shape.loop_gain(), &RootLocusOptions::default())
+}
+
+/// The submitted design of each form: the tuned one when there is one, else pole placement.
+fn mark_submitted(designs: &mut [DesignOutcome]) {
+    for kind in ControllerKind::ALL {
+        let tuned = designs
+            .iter()
+            .position(|d| d.kind == kind && d.method == DesignMethod::Tuned);
+        let analytic = designs
+            .iter()
+            .position(|d| d.kind == kind && d.method == DesignMethod::Analytic);
+        if let Some(i) = tuned.or(analytic) {
+            designs[i].submitted = true;
+        }
+    }
+}
