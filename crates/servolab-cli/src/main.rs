@@ -28,7 +28,23 @@ fn main() -> ExitCode {
                 }
                 previous = text;
             }
+            if let Some(hint) = hint(&error) {
+                eprintln!("  hint: {hint}");
+            }
             ExitCode::from(2)
         }
     }
+}
+
+/// What to type to get past a library error whose remedy is a command-line option.
+fn hint(error: &anyhow::Error) -> Option<&'static str> {
+    error.chain().find_map(|cause| {
+        match cause.downcast_ref::<servolab::Error>()? {
+            servolab::Error::OutputExists { .. } => Some("pass --force to replace it"),
+            servolab::Error::NoFeasibleDesign { .. } => {
+                Some("widen the box with --bound, relax a constraint (--max-peak-v, --min-gain-margin-db, --min-phase-margin-deg, --max-chatter-v) or raise --candidates")
+            }
+            _ => None,
+        }
+    })
 }

@@ -1,11 +1,9 @@
 //! The binary, end to end: outputs, JSON shapes and exit codes.
 
-use assert_cmd::Command;
 use serde_json::Value;
 
-fn servolab() -> Command {
-    Command::cargo_bin("servolab").expect("the servolab binary is built")
-}
+mod common;
+use common::servolab;
 
 fn oracle() -> Value {
     let path = concat!(

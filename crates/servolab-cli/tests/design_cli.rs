@@ -5,35 +5,8 @@
 use std::path::Path;
 use std::process::Command;
 
-use assert_cmd::cargo::CommandCargoExt;
-
-fn servolab() -> Command {
-    Command::cargo_bin("servolab").unwrap()
-}
-
-fn run_ok(args: &[&str]) -> String {
-    let out = servolab().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn run_fails(args: &[&str], needle: &str) {
-    let out = servolab().args(args).output().unwrap();
-    assert_eq!(out.status.code(), Some(2), "{args:?} should exit 2");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains(needle),
-        "{args:?}: expected '{needle}' in: {stderr}"
-    );
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap()
-}
+mod common;
+use common::{json, run_fails, run_ok};
 
 #[test]
 fn design_writes_files_and_the_m_file_reproduces_its_rms() {
@@ -82,8 +55,10 @@ fn design_writes_files_and_the_m_file_reproduces_its_rms() {
 /// Runs the exported file in Octave and checks what it prints and defines.
 fn octave_runs_the_file(m: &Path) {
     if Command::new("octave").arg("--version").output().is_err() {
-        eprintln!(
-            "SKIPPED: Octave is not installed; run scripts/install-octave.sh to test .m files in Octave"
+        common::skip_or_fail(
+            "SERVOLAB_REQUIRE_OCTAVE",
+            "Octave is not installed (scripts/install-octave.sh installs it), so the exported \
+             .m file is not run in Octave",
         );
         return;
     }

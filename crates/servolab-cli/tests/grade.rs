@@ -2,16 +2,14 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use servolab::controller::Controller;
 use servolab::design::files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::rig::RigParameters;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
-fn servolab() -> Command {
-    Command::cargo_bin("servolab").unwrap()
-}
+mod common;
+use common::servolab;
 
 fn write_m(dir: &Path, name: &str, controller: Controller, predicted: Option<f64>) {
     std::fs::write(

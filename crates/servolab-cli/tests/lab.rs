@@ -3,16 +3,14 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use servolab::controller::Controller;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::experiment::run_lab_experiments;
 use servolab::lab::rig::RigParameters;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
-fn servolab() -> Command {
-    Command::cargo_bin("servolab").unwrap()
-}
+mod common;
+use common::servolab;
 
 const LEAD: [&str; 8] = [
     "--controller",

@@ -6,16 +6,14 @@
 
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use servolab::design::files::MFile;
 use servolab::pipeline::{Quiet, RunConfig, run_pipeline};
 use servolab::simulate::{LoopOptions, simulate_closed_loop};
 
-const CANDIDATES: &str = "16384";
+mod common;
+use common::servolab;
 
-fn servolab() -> Command {
-    Command::cargo_bin("servolab").unwrap()
-}
+const CANDIDATES: &str = "16384";
 
 fn run_into(dir: &Path, extra: &[&str]) -> std::process::Output {
     servolab()

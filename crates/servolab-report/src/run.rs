@@ -79,13 +79,14 @@ fn lead(r: &RunResult) -> String {
     };
     let lab = match r.lab_rig {
         Some(LabRig::DataRig) => {
-            "Every design is also run on the virtual rig that produced the data (friction, quantization, saturation, the beam mode): predicted against measured."
+            "Every design is also run on the virtual rig that produced the data (friction, quantization, saturation, the beam mode): predicted against measured.".to_string()
         }
-        Some(LabRig::Generic) => {
-            "Lab figures come from a GENERIC virtual rig, not from the hardware that produced your data: read them as indicative only."
-        }
+        Some(LabRig::Generic) => format!(
+            "Lab figures come from a GENERIC virtual rig sampled at T = {} s (the data's sample time), not from the hardware that produced your data: read them as indicative only.",
+            r.lab_sample_time_s.unwrap_or(r.trajectory.sample_time_s())
+        ),
         None => {
-            "The designs were not run on a rig (your own data: servolab does not know your hardware)."
+            "The designs were not run on a rig (your own data: servolab does not know your hardware).".to_string()
         }
     };
     format!(

@@ -276,7 +276,7 @@ pub enum Error {
     },
 
     /// An output file exists and replacing it was not asked for.
-    #[error("{} exists; servolab will not overwrite it (pass --force to replace it)", path.display())]
+    #[error("{} exists; servolab will not overwrite it unless told to replace it", path.display())]
     OutputExists {
         /// The file.
         path: std::path::PathBuf,

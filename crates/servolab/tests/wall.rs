@@ -1,8 +1,8 @@
 //! The wall between design and rig: identification and design see only experiment data, never
-//! the virtual rig's parameters (DOMAIN.md; `lab` module doc). This test reads every Rust file
+//! the virtual rig's parameters (`docs/domain.md`; `lab` module doc). This test reads every Rust file
 //! under the library's `src/identify/` and `src/design/` (and `src/identify.rs`,
 //! `src/design.rs`), and the command-line crate's `identify*` and `design*` command files, and
-//! fails if one refers to the `lab` module. It passes while those files do not exist yet.
+//! fails if one refers to the `lab` module, or if it found too few files to be a real scan.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -69,6 +69,14 @@ fn identification_and_design_never_refer_to_the_rig() {
                 name.starts_with("identify") || name.starts_with("design")
             })
     }));
+    // The scan must have read the stages it guards: a moved folder must not make it pass empty.
+    let library = files.iter().filter(|f| f.starts_with(&src)).count();
+    let commands_read = files.len() - library;
+    assert!(
+        library >= 10 && commands_read >= 2,
+        "the scan read {library} library and {commands_read} command files; it expects the \
+         identify and design stages (update the paths if they moved)"
+    );
     let mut violations = Vec::new();
     for file in &files {
         let text = fs::read_to_string(file).unwrap();

@@ -71,6 +71,12 @@ pub fn run(args: &RlocusArgs) -> Result<()> {
         return Ok(());
     }
     writeln!(out, "loop shape  D(z)G(z)/K = {shape}")?;
+    print_locus(&mut out, &locus)?;
+    print_solutions(&mut out, args, &damping, &frequency, picked)
+}
+
+/// The locus's gain range, critical gain, stable ranges and break points, one per line.
+fn print_locus(out: &mut impl Write, locus: &RootLocus) -> Result<()> {
     writeln!(
         out,
         "gains       {} points, 0 to {:.6e}",
@@ -97,7 +103,18 @@ pub fn run(args: &RlocusArgs) -> Result<()> {
             b.gain
         )?;
     }
-    for (label, list) in [("zeta", &damping), ("wn", &frequency)] {
+    Ok(())
+}
+
+/// The gains for the asked-for ζ or ωn, and the one picked.
+fn print_solutions(
+    out: &mut impl Write,
+    args: &RlocusArgs,
+    damping: &[TargetSolution],
+    frequency: &[TargetSolution],
+    picked: Option<TargetSolution>,
+) -> Result<()> {
+    for (label, list) in [("zeta", damping), ("wn", frequency)] {
         for s in list.iter() {
             writeln!(
                 out,

@@ -185,12 +185,17 @@ fn print_summary(
     let s = r.summary();
     writeln!(out, "data        {}", s.data)?;
     writeln!(out, "model       {}  G(z) = {}", s.model, s.model_plant)?;
-    let lab = match &s.lab_rig {
-        Some(servolab::pipeline::LabRig::DataRig) => "lab = the virtual rig that produced the data",
-        Some(servolab::pipeline::LabRig::Generic) => {
-            "lab = a GENERIC virtual rig, not your hardware"
+    let lab = match (&s.lab_rig, r.lab_sample_time_s) {
+        (Some(servolab::pipeline::LabRig::DataRig), _) => {
+            "lab = the virtual rig that produced the data".to_string()
         }
-        None => "no lab evaluation",
+        (Some(servolab::pipeline::LabRig::Generic), Some(t)) => {
+            format!("lab = a GENERIC virtual rig at T = {t} s (the data's), not your hardware")
+        }
+        (Some(servolab::pipeline::LabRig::Generic), None) => {
+            "lab = a GENERIC virtual rig, not your hardware".to_string()
+        }
+        (None, _) => "no lab evaluation".to_string(),
     };
     writeln!(
         out,

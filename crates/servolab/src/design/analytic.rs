@@ -71,6 +71,10 @@ pub struct AnalyticDesign {
 }
 
 /// Designs a controller of `kind` that puts a closed-loop pole pair at `target` (module doc).
+///
+/// # Errors
+/// A target at or above the Nyquist frequency, at a plant pole or zero, or one the form cannot
+/// reach ([`crate::Error::DesignFailed`], saying what to change).
 pub fn design(
     plant: &TransferFunction<Discrete>,
     kind: ControllerKind,
@@ -89,99 +93,12 @@ pub fn design(
     // The angle D/K must have at z_d: ∠D = 180° − ∠G.
     let phi = wrap(std::f64::consts::PI - g.arg());
     let slow = slow_plant_pole(plant)?;
-    let zero_rule = |z: f64| match slow {
-        Some(p) => (p, format!("zero on the slow plant pole z = {p:.6}")),
-        None => (
-            z,
-            format!("zero at Re z_d = {z:.6} (the plant has no slow real pole)"),
-        ),
-    };
     let (controller_monic, rule) = match kind {
-        ControllerKind::P => {
-            return design_on_locus(
-                plant,
-                target,
-                zd,
-                Controller::P { k: 1.0 },
-                "no roots to place",
-            );
-        }
-        ControllerKind::Lead => {
-            let (z0, rule) = zero_rule(zd.re);
-            let p0 = root_for_angle(kind, zd, wrap(angle(zd, z0) - phi))?;
-            (
-                Controller::Lead {
-                    a: -p0,
-                    b: -z0,
-                    k: 1.0,
-                },
-                format!("{rule}; pole from the angle condition"),
-            )
-        }
-        ControllerKind::Pd => {
-            let z1 = root_for_angle(kind, zd, wrap(phi + angle(zd, 0.0)))?;
-            (
-                Controller::Pd { b: -z1, k: 1.0 },
-                "zero from the angle condition".to_string(),
-            )
-        }
-        ControllerKind::Pi => {
-            let (z0, rule) = match slow {
-                Some(p) => {
-                    let z0 = 0.5 * (1.0 + p);
-                    (
-                        z0,
-                        format!("zero halfway between the slow plant pole and z = 1, z = {z0:.6}"),
-                    )
-                }
-                None => {
-                    let z0 = (-PI_ZERO_SPEED * target.natural_frequency_rad_s * t).exp();
-                    (
-                        z0,
-                        format!("zero at z = e^(-{PI_ZERO_SPEED} wn T) = {z0:.6}"),
-                    )
-                }
-            };
-            let shape = Controller::Pi { b: -z0, k: 1.0 };
+        ControllerKind::P | ControllerKind::Pi => {
+            let (shape, rule) = locus_shape(kind, slow, target, t);
             return design_on_locus(plant, target, zd, shape, &rule);
         }
-        ControllerKind::Pid => {
-            let (z0, rule) = zero_rule(zd.re);
-            let z1 = root_for_angle(
-                kind,
-                zd,
-                wrap(phi + angle(zd, 0.0) + angle(zd, 1.0) - angle(zd, z0)),
-            )?;
-            (
-                Controller::Pid {
-                    b1: -(z0 + z1),
-                    b2: z0 * z1,
-                    k: 1.0,
-                },
-                format!("{rule}; other zero from the angle condition"),
-            )
-        }
-        ControllerKind::PidLead => {
-            let (z0, rule) = zero_rule(zd.re);
-            let pf = (-PIDLEAD_FILTER_SPEED * target.natural_frequency_rad_s * t).exp();
-            let z1 = root_for_angle(
-                kind,
-                zd,
-                wrap(phi + angle(zd, 1.0) + angle(zd, pf) - angle(zd, z0)),
-            )?;
-            (
-                Controller::PidLead {
-                    a: -pf,
-                    b1: -(z0 + z1),
-                    b2: z0 * z1,
-                    k: 1.0,
-                },
-                format!(
-                    "{rule}; filter pole at z = e^(-{PIDLEAD_FILTER_SPEED} wn T) = {pf:.6}; \
-                     other zero from the angle condition"
-                ),
-            )
-        }
+        _ => angle_shape(kind, zd, phi, slow, target, t)?,
     };
     let shape = Loop::unit_gain(&controller_monic, plant)?
         .loop_gain()
@@ -196,6 +113,100 @@ pub fn design(
         rule: format!("{rule}; K from the magnitude condition"),
         controller,
         placement_error,
+    })
+}
+
+/// The unit-gain shape of P or PI, whose K the root locus gives: P has no roots to place; PI's
+/// zero goes halfway between the slow plant pole and z = 1 (or at e^(−c ωn T) without one).
+fn locus_shape(
+    kind: ControllerKind,
+    slow: Option<f64>,
+    target: &PoleTarget,
+    t: f64,
+) -> (Controller, String) {
+    if kind == ControllerKind::P {
+        return (Controller::P { k: 1.0 }, "no roots to place".into());
+    }
+    let (z0, rule) = match slow {
+        Some(p) => {
+            let z0 = 0.5 * (1.0 + p);
+            (
+                z0,
+                format!("zero halfway between the slow plant pole and z = 1, z = {z0:.6}"),
+            )
+        }
+        None => {
+            let z0 = (-PI_ZERO_SPEED * target.natural_frequency_rad_s * t).exp();
+            (
+                z0,
+                format!("zero at z = e^(-{PI_ZERO_SPEED} wn T) = {z0:.6}"),
+            )
+        }
+    };
+    (Controller::Pi { b: -z0, k: 1.0 }, rule)
+}
+
+/// The unit-gain shape of lead, PD, PID or PIDlead whose angle at z_d is `phi` (the angle
+/// condition), with its rule in words.
+fn angle_shape(
+    kind: ControllerKind,
+    zd: Complex64,
+    phi: f64,
+    slow: Option<f64>,
+    target: &PoleTarget,
+    t: f64,
+) -> Result<(Controller, String)> {
+    let (z0, zero) = match slow {
+        Some(p) => (p, format!("zero on the slow plant pole z = {p:.6}")),
+        None => (
+            zd.re,
+            format!(
+                "zero at Re z_d = {:.6} (the plant has no slow real pole)",
+                zd.re
+            ),
+        ),
+    };
+    Ok(match kind {
+        ControllerKind::Lead => {
+            let p0 = root_for_angle(kind, zd, wrap(angle(zd, z0) - phi))?;
+            let c = Controller::Lead {
+                a: -p0,
+                b: -z0,
+                k: 1.0,
+            };
+            (c, format!("{zero}; pole from the angle condition"))
+        }
+        ControllerKind::Pd => {
+            let z1 = root_for_angle(kind, zd, wrap(phi + angle(zd, 0.0)))?;
+            let c = Controller::Pd { b: -z1, k: 1.0 };
+            (c, "zero from the angle condition".to_string())
+        }
+        ControllerKind::Pid => {
+            let theta = wrap(phi + angle(zd, 0.0) + angle(zd, 1.0) - angle(zd, z0));
+            let z1 = root_for_angle(kind, zd, theta)?;
+            let c = Controller::Pid {
+                b1: -(z0 + z1),
+                b2: z0 * z1,
+                k: 1.0,
+            };
+            (c, format!("{zero}; other zero from the angle condition"))
+        }
+        _ => {
+            let pf = (-PIDLEAD_FILTER_SPEED * target.natural_frequency_rad_s * t).exp();
+            let theta = wrap(phi + angle(zd, 1.0) + angle(zd, pf) - angle(zd, z0));
+            let z1 = root_for_angle(kind, zd, theta)?;
+            let c = Controller::PidLead {
+                a: -pf,
+                b1: -(z0 + z1),
+                b2: z0 * z1,
+                k: 1.0,
+            };
+            let rule = format!(
+                "{zero}; filter pole at z = e^(-{PIDLEAD_FILTER_SPEED} wn T) = {pf:.6}; \
+                 other zero from the angle condition"
+            );
+            (c, rule)
+        }
     })
 }
 

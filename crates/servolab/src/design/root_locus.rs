@@ -148,6 +148,9 @@ fn spectral_radius(loop_shape: &TransferFunction<Discrete>, gain: f64) -> Result
 }
 
 /// Computes the root locus of the loop shape L = D G / K (module doc).
+///
+/// # Errors
+/// A zero loop shape, or roots that cannot be computed.
 pub fn root_locus(
     loop_shape: &TransferFunction<Discrete>,
     options: &RootLocusOptions,

@@ -469,7 +469,7 @@ pub fn tune(
         return Err(Error::NoFeasibleDesign {
             kind: kind.name().into(),
             constraints: judge.constraints_text(),
-            advice: "widen the box (--bound), relax a constraint, or use more candidates".into(),
+            advice: "widen the parameter box, relax a constraint, or use more candidates".into(),
         });
     };
     // Local refinement from each start.

@@ -400,7 +400,17 @@ impl RigParameters {
     }
 
     /// Checks every value; the error names the key and what is accepted.
+    ///
+    /// # Errors
+    /// [`Error::InvalidRigParameter`] naming the key, its value and what is accepted.
     pub fn validate(&self) -> Result<()> {
+        self.validate_timing()?;
+        self.validate_mechanics()?;
+        self.validate_electronics()
+    }
+
+    /// Sample period, integration step, computation delay.
+    fn validate_timing(&self) -> Result<()> {
         let t = &self.timing;
         positive("timing.sample_time_s", t.sample_time_s)?;
         positive("timing.integration_step_s", t.integration_step_s)?;
@@ -428,6 +438,12 @@ impl RigParameters {
                 "a whole number of samples from 0 to 1000".into(),
             ));
         }
+        Ok(())
+    }
+
+    /// Motor, friction and the structural mode (with the step it needs).
+    fn validate_mechanics(&self) -> Result<()> {
+        let t = &self.timing;
         positive("motor.inertia_kg_m2", self.motor.inertia_kg_m2)?;
         positive(
             "motor.torque_constant_n_m_per_a",
@@ -466,6 +482,11 @@ impl RigParameters {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// Amplifier, D/A and encoder.
+    fn validate_electronics(&self) -> Result<()> {
         let a = &self.amplifier;
         positive("amplifier.gain_a_per_v", a.gain_a_per_v)?;
         positive("amplifier.input_limit_v", a.input_limit_v)?;

@@ -71,6 +71,10 @@ pub enum InfiniteZeros {
 }
 
 /// Converts G(s) to G(z) at `sample_time_s` by `method`.
+///
+/// # Errors
+/// An invalid sample time, or a result whose coefficients are not finite (a pole so fast that
+/// e^{pT} overflows).
 #[doc(alias = "c2d")]
 pub fn discretize(
     system: &TransferFunction<Continuous>,

@@ -104,6 +104,10 @@ pub fn default_grid<T: TimeBase>(system: &TransferFunction<T>, points: usize) ->
 }
 
 /// Evaluates the frequency response of `system` on `omega_rad_s` (positive, increasing).
+///
+/// # Errors
+/// An empty, non-finite or non-increasing grid, or a frequency at a pole on the imaginary axis
+/// or the unit circle.
 #[doc(alias = "bode")]
 #[doc(alias = "freqresp")]
 pub fn frequency_response<T: TimeBase>(

@@ -87,10 +87,38 @@ pub struct StabilityMargins {
 
 /// The crossovers and margins of the loop gain `loop_gain` = D(z)G(z) under unity negative
 /// feedback.
+///
+/// # Errors
+/// Roots that cannot be computed (non-finite coefficients).
 #[doc(alias = "margin")]
 #[doc(alias = "allmargin")]
 #[doc(alias = "stability_margins")]
 pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargins> {
+    let num = loop_gain.numerator().ascending();
+    let den = loop_gain.denominator().ascending();
+    let gain_crossings = gain_crossings(loop_gain)?;
+    let phase_crossings = phase_crossings(loop_gain)?;
+    let closed_loop = &Polynomial::from_ascending(den) + &Polynomial::from_ascending(num);
+    let stability = crate::feedback::Stability::of_characteristic(&closed_loop)?;
+    Ok(StabilityMargins {
+        gain_margin: phase_crossings
+            .iter()
+            .copied()
+            .min_by(|a, b| a.gain_margin_db.abs().total_cmp(&b.gain_margin_db.abs())),
+        phase_margin: gain_crossings.iter().copied().min_by(|a, b| {
+            a.phase_margin_deg
+                .abs()
+                .total_cmp(&b.phase_margin_deg.abs())
+        }),
+        phase_crossings,
+        gain_crossings,
+        closed_loop_stable: stability.stable,
+        closed_loop_spectral_radius: stability.spectral_radius,
+    })
+}
+
+/// Every gain crossover (|L(e^{jθ})| = 1, θ in (0, π]) with its phase margin, by frequency.
+fn gain_crossings(loop_gain: &TransferFunction<Discrete>) -> Result<Vec<PhaseMargin>> {
     let t = loop_gain.sample_time_s();
     let num = loop_gain.numerator().ascending();
     let den = loop_gain.denominator().ascending();
@@ -98,7 +126,6 @@ pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargin
         let z = Complex64::from_polar(1.0, theta);
         loop_gain.evaluate(z)
     };
-
     // Gain crossovers.
     let magnitude_poly = chebyshev_to_power(
         &difference(&autocorrelation(num), &autocorrelation(den)),
@@ -115,7 +142,7 @@ pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargin
         }
     }
     dedupe(&mut gain_thetas);
-    let gain_crossings: Vec<PhaseMargin> = gain_thetas
+    Ok(gain_thetas
         .iter()
         .map(|&theta| {
             let l = eval(theta);
@@ -127,8 +154,18 @@ pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargin
                 delay_margin_s: (pm > 0.0).then(|| pm.to_radians() / wc),
             }
         })
-        .collect();
+        .collect())
+}
 
+/// Every phase crossover (∠L = −180°) with its gain margin, by frequency, and a negative DC gain.
+fn phase_crossings(loop_gain: &TransferFunction<Discrete>) -> Result<Vec<GainMargin>> {
+    let t = loop_gain.sample_time_s();
+    let num = loop_gain.numerator().ascending();
+    let den = loop_gain.denominator().ascending();
+    let eval = |theta: f64| {
+        let z = Complex64::from_polar(1.0, theta);
+        loop_gain.evaluate(z)
+    };
     // Phase crossovers.
     let imaginary_poly = chebyshev_to_power(&cross_sine_coefficients(num, den), Kind::Second);
     let mut phase_thetas = Vec::new();
@@ -160,24 +197,7 @@ pub fn margins(loop_gain: &TransferFunction<Discrete>) -> Result<StabilityMargin
     if let Some(g) = dc.filter(|g| *g < 0.0) {
         phase_crossings.insert(0, gain_margin_at(g.abs(), 0.0));
     }
-
-    let closed_loop = &Polynomial::from_ascending(den) + &Polynomial::from_ascending(num);
-    let stability = crate::feedback::Stability::of_characteristic(&closed_loop)?;
-    Ok(StabilityMargins {
-        gain_margin: phase_crossings
-            .iter()
-            .copied()
-            .min_by(|a, b| a.gain_margin_db.abs().total_cmp(&b.gain_margin_db.abs())),
-        phase_margin: gain_crossings.iter().copied().min_by(|a, b| {
-            a.phase_margin_deg
-                .abs()
-                .total_cmp(&b.phase_margin_deg.abs())
-        }),
-        phase_crossings,
-        gain_crossings,
-        closed_loop_stable: stability.stable,
-        closed_loop_spectral_radius: stability.spectral_radius,
-    })
+    Ok(phase_crossings)
 }
 
 fn gain_margin_at(magnitude: f64, omega: f64) -> GainMargin {

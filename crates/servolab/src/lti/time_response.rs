@@ -154,6 +154,9 @@ pub fn impulse_response(
 }
 
 /// The step response of amplitude `amplitude` and its classification (MATLAB `stepinfo`).
+///
+/// # Errors
+/// A non-finite amplitude, or a response that overflows.
 #[doc(alias = "stepinfo")]
 pub fn step_analysis(system: &TransferFunction<Discrete>, amplitude: f64) -> Result<StepAnalysis> {
     Error::check_finite("step amplitude", &[amplitude])?;
