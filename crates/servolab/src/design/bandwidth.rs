@@ -14,7 +14,7 @@
 //! ```
 //! use servolab::design::bandwidth::{trajectory_bandwidth, ContentFractions};
 //! let r = servolab::trajectory::build_trajectory(
-//!     &servolab::trajectory::TrajectorySpec::brief()).unwrap();
+//!     &servolab::trajectory::TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
 //! let b = trajectory_bandwidth(&r.position_counts, 0.04, ContentFractions::default()).unwrap();
 //! assert!(b.suggested_natural_frequency_rad_s > 1.0 && b.suggested_natural_frequency_rad_s < 20.0);
 //! ```

@@ -45,7 +45,7 @@
 //! use servolab::design::tune::{tune, TuneOptions, Silent};
 //! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let r = servolab::trajectory::build_trajectory(
-//!     &servolab::trajectory::TrajectorySpec::brief()).unwrap().position_counts;
+//!     &servolab::trajectory::TrajectorySpec::brief(), servolab::brief::time_base()).unwrap().position_counts;
 //! let options = TuneOptions::for_plant(ControllerKind::Lead, &plant, &r).unwrap();
 //! let result = tune(&[plant], &r, &LoopOptions::default(), &options, &Silent).unwrap();
 //! println!("{} -> {:.3} counts", result.best, result.best_score.rms_error_counts);

@@ -20,11 +20,11 @@
 //! `src/design/` refers to `lab`.
 //!
 //! ```
-//! use servolab::controller::Controller;
+//! use servolab::controller::{Controller, SampledController};
 //! use servolab::lab::{evaluate, rig::RigParameters};
 //! use servolab::trajectory::{build_trajectory, TrajectorySpec};
 //! let r = build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
-//! let lead = Controller::Lead { a: -0.6, b: -0.92, k: 0.004 };
+//! let lead = SampledController::on(Controller::Lead { a: -0.6, b: -0.92, k: 0.004 }, r.time_base);
 //! let lab = evaluate::evaluate_on_rig(&RigParameters::default(), &lead, &r.position_counts,
 //!     &evaluate::EvaluationOptions::default()).unwrap();
 //! assert!(lab.metrics.rms_error_counts > 300.0 && !lab.travel.exceeded);

@@ -116,7 +116,7 @@ pub struct Timing {
 impl Default for Timing {
     fn default() -> Self {
         Timing {
-            sample_time_s: 0.04,
+            sample_time_s: crate::brief::SAMPLE_TIME_S,
             computation_delay_samples: 0,
             integration_step_s: 0.001,
         }

@@ -147,7 +147,7 @@ impl Default for DesignConfig {
             robustness: Robustness::WorstCase,
             model_set: ModelSetChoice::Validated,
             constraints: Constraints::default(),
-            command_limit_v: 4.0,
+            command_limit_v: crate::brief::COMMAND_LIMIT_V,
         }
     }
 }
@@ -177,7 +177,7 @@ impl Default for LabConfig {
     fn default() -> Self {
         LabConfig {
             evaluate: LabEvaluation::Auto,
-            travel_limit_counts: 1500.0,
+            travel_limit_counts: crate::brief::TRAVEL_LIMIT_COUNTS,
         }
     }
 }

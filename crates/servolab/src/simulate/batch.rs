@@ -45,7 +45,7 @@
 //! use servolab::simulate::batch::{BatchEvaluator, Figures};
 //! let plant = servolab::brief::g1_zoh(0.04).unwrap();
 //! let r = servolab::trajectory::build_trajectory(
-//!     &servolab::trajectory::TrajectorySpec::brief()).unwrap().position_counts;
+//!     &servolab::trajectory::TrajectorySpec::brief(), servolab::brief::time_base()).unwrap().position_counts;
 //! let batch = BatchEvaluator::new(&plant, ControllerKind::Lead, &r, &LoopOptions::default()).unwrap();
 //! // two leads: (a, b, K) rows
 //! let scores = batch.evaluate(&[-0.6, -0.92, 0.004, -0.5, -0.984, 0.02], Figures::Search).unwrap();
