@@ -462,6 +462,34 @@ pub enum Error {
         /// What to try.
         advice: String,
     },
+
+    // ---- State-space design ------------------------------------------------------------------
+    /// A state-space design request that cannot be carried out.
+    #[error("cannot do the state-space design: {reason}")]
+    StateSpaceDesign {
+        /// What is wrong and what to change.
+        reason: String,
+    },
+
+    /// Placement refused: a mode cannot be moved (controllability) or seen (observability).
+    #[error(
+        "the {matrix} matrix has rank {rank} < {order}: the mode at z = {mode} is {property}, so \
+         no gain can move it; {advice}"
+    )]
+    RankDeficient {
+        /// "controllability" or "observability".
+        matrix: String,
+        /// The numerical rank.
+        rank: usize,
+        /// The state dimension.
+        order: usize,
+        /// The offending eigenvalue of Φ, as text.
+        mode: String,
+        /// "unreachable" or "unobservable".
+        property: String,
+        /// What to do.
+        advice: String,
+    },
 }
 
 impl Error {

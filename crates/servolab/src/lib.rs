@@ -24,6 +24,7 @@
 //! | model files | [`model_file`] | [`model_file::ModelFile`] |
 //! | the virtual rig (evaluation only) | [`lab`] | [`lab::evaluate::evaluate_on_rig`] |
 //! | controller design | [`design`] | [`design::analytic::design`], [`design::tune::tune`] |
+//! | state-space design (Part II) | [`statespace`] | [`statespace::design::design`] |
 //!
 //! ```
 //! use servolab::{closed_loop, controller::Controller, nominal, trajectory};
@@ -56,6 +57,7 @@ pub mod output;
 pub mod pipeline;
 pub mod poly;
 mod simd;
+pub mod statespace;
 pub mod trajectory;
 
 pub use error::{Error, Result};
