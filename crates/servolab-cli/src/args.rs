@@ -36,6 +36,10 @@ pub enum Command {
     /// saturation. With no arguments: the nominal model G1 = 6450/(s(s+0.4)) by ZOH at 25 Hz and
     /// a default lead.
     Simulate(SimulateArgs),
+    /// Part II: a state-space design (pole placement or LQR, prediction / current / reduced
+    /// estimator from poles or a Kalman filter, integral action, N̄ or trajectory feed-forward),
+    /// its RMS on the reference, and with -o the lab file <initials>ss[i][t].m.
+    Statespace(crate::commands::statespace::StatespaceArgs),
     /// Design a controller of one form: by pole placement for a damping ratio and natural
     /// frequency (default: ζ = 0.7 and the reference's suggested ωn), or tuned automatically
     /// (--tune). Writes <initials><type>.m and <initials><type>.json.

@@ -10,6 +10,7 @@ mod margins;
 mod rlocus;
 mod run;
 mod simulate;
+pub(crate) mod statespace;
 mod trajectory;
 
 use anyhow::Result;
@@ -31,5 +32,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Rlocus(args) => rlocus::run(&args),
         Command::Bode(args) => bode::run(&args),
         Command::Margins(args) => margins::run(&args),
+        Command::Statespace(args) => statespace::run(&args),
     }
 }

@@ -1,0 +1,446 @@
+//! `servolab statespace`: a Part II state-space design (pole placement or LQR, estimator,
+//! integral action, reference input), its figures on the reference trajectory, and the lab file.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use serde::Serialize;
+use servolab::closed_loop::LoopMetrics;
+use servolab::lti::TransferFunction;
+use servolab::output::Overwrite;
+use servolab::statespace::analysis::RankReport;
+use servolab::statespace::controller::StateSpaceController;
+use servolab::statespace::design::{
+    AntiWindup, Design, DesignSpec, EstimatorSpec, FeedbackSpec, Feedforward, design,
+};
+use servolab::statespace::estimator::{EstimatorKind, EstimatorSource, GainForm};
+use servolab::statespace::place::{PlacementMethod, PoleSpec};
+use servolab::statespace::realize::{
+    observer_canonical, physical_from_continuous, position_velocity, zero_order_hold,
+};
+use servolab::statespace::riccati::{KalmanNoise, bryson_weights};
+use servolab::statespace::simulate::{SimulationOptions, simulate};
+use servolab::statespace::{ComplexValue, StateSpace, matrix_rows, mfile};
+use servolab::trajectory::{TrajectorySpec, build_trajectory};
+
+use crate::args::PlantArgs;
+use crate::parse;
+
+/// Arguments of `servolab statespace`.
+#[derive(Debug, Args)]
+pub struct StatespaceArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Closed-loop poles (repeat): zeta=Z,wn=W (a pair, rad/s), s=RE[+IMj] or z=RE[+IMj] (a
+    /// complex point brings its conjugate). n are needed, n + 1 with --integral.
+    #[arg(long = "poles", value_parser = pole_spec, allow_hyphen_values = true)]
+    pub poles: Vec<PoleSpec>,
+    /// Design the gain by dlqr instead of pole placement.
+    #[arg(long, conflicts_with = "poles")]
+    pub lqr: bool,
+    /// Bryson's rule: the largest acceptable value of each state (counts, counts/s, …; one more
+    /// for the integrator with --integral).
+    #[arg(long, value_parser = parse::number_list, requires = "lqr", conflicts_with = "q")]
+    pub state_max: Option<parse::NumberList>,
+    /// Bryson's rule: the largest acceptable command, volts.
+    #[arg(long, default_value_t = 4.0)]
+    pub command_max_v: f64,
+    /// LQR state weights given directly: the diagonal of Q.
+    #[arg(long, value_parser = parse::number_list, requires = "lqr")]
+    pub q: Option<parse::NumberList>,
+    /// LQR command weight R, 1/V² (with --q).
+    #[arg(long, requires = "q")]
+    pub r: Option<f64>,
+    /// The state estimator; `none` feeds back the plant state itself (simulation only).
+    #[arg(long, value_enum, default_value_t = EstimatorArg::None)]
+    pub estimator: EstimatorArg,
+    /// Estimator-error poles (repeat; as --poles; n − 1 for the reduced-order estimator).
+    #[arg(long = "estimator-poles", value_parser = pole_spec, allow_hyphen_values = true)]
+    pub estimator_poles: Vec<PoleSpec>,
+    /// Estimator gain from the steady-state Kalman filter instead of poles.
+    #[arg(long, conflicts_with = "estimator_poles")]
+    pub kalman: bool,
+    /// Kalman: standard deviation of the input disturbance (through Γ), volts.
+    #[arg(long, default_value_t = 0.15)]
+    pub process_std_v: f64,
+    /// Kalman: measurement noise variance, counts² (the ±½-count quantization: 1/12).
+    #[arg(long, default_value_t = 1.0 / 12.0)]
+    pub measurement_variance_counts2: f64,
+    /// Add integral action (the integrator of y − r is the last state).
+    #[arg(long)]
+    pub integral: bool,
+    /// Anti-windup of the integrator.
+    #[arg(long, value_enum, default_value_t = AntiWindupArg::Conditional)]
+    pub anti_windup: AntiWindupArg,
+    /// How the reference enters.
+    #[arg(long, value_enum, default_value_t = FeedforwardArg::Trajectory)]
+    pub feedforward: FeedforwardArg,
+    /// Friction feed-forward: the Coulomb level as a command, volts (e.g. 0.15).
+    #[arg(long)]
+    pub friction_v: Option<f64>,
+    /// The placement algorithm.
+    #[arg(long, value_enum, default_value_t = MethodArg::Robust)]
+    pub method: MethodArg,
+    /// Command limit in volts (±).
+    #[arg(long, default_value_t = 4.0)]
+    pub limit_v: f64,
+    /// Your initials (lower case) for the file name <initials>ss[i][t].m.
+    #[arg(long, default_value = "sl")]
+    pub initials: String,
+    /// Folder to write the .m file to (created if missing); no file without it.
+    #[arg(short = 'o', long = "output-dir")]
+    pub output_dir: Option<PathBuf>,
+    /// Replace an existing file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--estimator`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EstimatorArg {
+    /// Full-state feedback.
+    None,
+    /// Prediction estimator.
+    Prediction,
+    /// Current estimator.
+    Current,
+    /// Reduced-order estimator.
+    Reduced,
+}
+
+/// `--anti-windup`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AntiWindupArg {
+    /// Conditional integration: hold the integrator while the command is clipped.
+    Conditional,
+    /// None.
+    None,
+}
+
+/// `--feedforward`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FeedforwardArg {
+    /// u = N̄ r − K x̂.
+    Nbar,
+    /// u = u_ff − K (x̂ − x_r) with the reference's states.
+    Trajectory,
+}
+
+/// `--method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Orthogonal controller-Hessenberg form (handles repeated poles).
+    Robust,
+    /// Ackermann's formula.
+    Ackermann,
+}
+
+/// Parses `zeta=0.7,wn=10`, `s=-10`, `s=-2+3j`, `z=0.8`, `z=0.5-0.2j`.
+fn pole_spec(text: &str) -> Result<PoleSpec, String> {
+    let t = text.replace(' ', "");
+    if let Some(rest) = t.strip_prefix("zeta=") {
+        let (zeta, wn) = rest
+            .split_once(",wn=")
+            .ok_or_else(|| format!("'{text}': write zeta=Z,wn=W (e.g. zeta=0.7,wn=10)"))?;
+        let number = |s: &str| {
+            s.parse::<f64>()
+                .map_err(|_| format!("'{s}' is not a number"))
+        };
+        return Ok(PoleSpec::DampingFrequency {
+            zeta: number(zeta)?,
+            wn_rad_s: number(wn)?,
+        });
+    }
+    let (plane, value) = t
+        .split_once('=')
+        .ok_or_else(|| format!("'{text}': write zeta=Z,wn=W, s=RE[+IMj] or z=RE[+IMj]"))?;
+    let (re, im) =
+        complex(value).ok_or_else(|| format!("'{value}' is not a number like -2 or -2+3j"))?;
+    match plane {
+        "s" => Ok(PoleSpec::SPlane { re, im }),
+        "z" => Ok(PoleSpec::ZPlane { re, im }),
+        _ => Err(format!("'{text}': the plane must be s or z")),
+    }
+}
+
+fn complex(text: &str) -> Option<(f64, f64)> {
+    let Some(body) = text.strip_suffix('j') else {
+        return text
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .map(|v| (v, 0.0));
+    };
+    let split = body
+        .rfind(['+', '-'])
+        .filter(|&i| i > 0 && !body[..i].ends_with(['e', 'E']))?;
+    let re: f64 = body[..split].parse().ok()?;
+    let im: f64 = body[split..].parse().ok()?;
+    (re.is_finite() && im.is_finite()).then_some((re, im))
+}
+
+pub fn run(args: &StatespaceArgs) -> Result<()> {
+    let plant = plant_realization(&args.plant)?;
+    let spec = design_spec(args, plant.order())?;
+    let d = design(&plant, &spec).context("cannot design the state-space controller")?;
+    let reference = build_trajectory(&TrajectorySpec {
+        sample_time_s: plant.sample_time_s,
+        ..TrajectorySpec::seed_reference()
+    })
+    .context("cannot build the reference trajectory")?;
+    let controller = StateSpaceController::new(&d, &reference)?;
+    let options = SimulationOptions {
+        command_limit_v: args.limit_v,
+        ..SimulationOptions::default()
+    };
+    let run = simulate(&plant, &controller, &reference.position_counts, &options)
+        .context("cannot simulate the loop on the design model")?;
+    let written = match &args.output_dir {
+        Some(dir) => Some(write_file(args, dir, &d, run.metrics.rms_error_counts)?),
+        None => None,
+    };
+    let report = Report::new(&d, &run.metrics, args.limit_v, written);
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        serde_json::to_writer(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_text(&mut out, &report)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// The plant in physical states [y, ẏ, …] (from a constant-numerator G(s)), in position/velocity
+/// coordinates (a 2-state G(z)), or in observer canonical form (a higher-order G(z)).
+fn plant_realization(args: &PlantArgs) -> Result<StateSpace> {
+    let t = args.sample_time_s;
+    if let (Some(num), Some(den), true) = (&args.plant_num, &args.plant_den, args.continuous) {
+        let g = TransferFunction::continuous(&num.0, &den.0).context("invalid continuous plant")?;
+        if g.numerator().degree() == Some(0) {
+            let physical = physical_from_continuous(&g)?;
+            return zero_order_hold(&physical, t).context("cannot sample the plant");
+        }
+    }
+    if args.model.is_none() && args.plant_num.is_none() {
+        let physical = servolab::statespace::realize::motor_physical(
+            servolab::nominal::G1_GAIN,
+            servolab::nominal::G1_POLE_RAD_S,
+        )?;
+        return zero_order_hold(&physical, t).context("cannot sample the nominal plant");
+    }
+    let g = super::simulate::plant_from_args(args)?;
+    let canonical = observer_canonical(&g)?;
+    if canonical.order() == 2 {
+        return position_velocity(&canonical).context("cannot find position/velocity coordinates");
+    }
+    Ok(canonical)
+}
+
+fn design_spec(args: &StatespaceArgs, n: usize) -> Result<DesignSpec> {
+    let feedback = if args.lqr {
+        let (weights, r) = match (&args.state_max, &args.q) {
+            (Some(max), None) => {
+                let (q, r) = bryson_weights(&max.0, args.command_max_v)?;
+                (q.diagonal().iter().copied().collect(), r)
+            }
+            (None, Some(q)) => (
+                q.0.clone(),
+                args.r.context("--q needs --r (the command weight, 1/V²)")?,
+            ),
+            _ => bail!("--lqr needs --state-max (Bryson's rule) or --q and --r"),
+        };
+        FeedbackSpec::Lqr {
+            state_weights: weights,
+            command_weight: r,
+        }
+    } else if args.poles.is_empty() {
+        bail!(
+            "give the closed-loop poles ({} of them{}, e.g. --poles zeta=0.7,wn=10) or --lqr",
+            n + usize::from(args.integral),
+            if args.integral {
+                " with the integrator"
+            } else {
+                ""
+            }
+        )
+    } else {
+        FeedbackSpec::Poles(args.poles.clone())
+    };
+    Ok(DesignSpec {
+        feedback,
+        method: match args.method {
+            MethodArg::Robust => PlacementMethod::OrthogonalHessenberg,
+            MethodArg::Ackermann => PlacementMethod::Ackermann,
+        },
+        estimator: estimator_spec(args)?,
+        integral: args.integral.then_some(match args.anti_windup {
+            AntiWindupArg::Conditional => AntiWindup::ConditionalIntegration,
+            AntiWindupArg::None => AntiWindup::None,
+        }),
+        feedforward: match args.feedforward {
+            FeedforwardArg::Nbar => Feedforward::Nbar,
+            FeedforwardArg::Trajectory => Feedforward::Trajectory,
+        },
+        friction_feedforward_v: args.friction_v,
+    })
+}
+
+fn estimator_spec(args: &StatespaceArgs) -> Result<EstimatorSpec> {
+    let kind = match args.estimator {
+        EstimatorArg::None => EstimatorKind::None,
+        EstimatorArg::Prediction => EstimatorKind::Prediction,
+        EstimatorArg::Current => EstimatorKind::Current,
+        EstimatorArg::Reduced => EstimatorKind::Reduced,
+    };
+    let source = if args.kalman {
+        EstimatorSource::Kalman {
+            noise: KalmanNoise {
+                process_variance_v2: args.process_std_v * args.process_std_v,
+                measurement_variance_counts2: args.measurement_variance_counts2,
+            },
+        }
+    } else {
+        if kind != EstimatorKind::None && args.estimator_poles.is_empty() {
+            bail!("the estimator needs --estimator-poles (e.g. zeta=0.7,wn=30) or --kalman");
+        }
+        EstimatorSource::Poles {
+            poles: args.estimator_poles.clone(),
+        }
+    };
+    Ok(EstimatorSpec { kind, source })
+}
+
+fn write_file(
+    args: &StatespaceArgs,
+    dir: &std::path::Path,
+    d: &Design,
+    rms: f64,
+) -> Result<PathBuf> {
+    let created = super::run::prepare_output_dir(dir)?;
+    let path = dir.join(mfile::file_name(&args.initials, d)?);
+    let overwrite = if args.force {
+        Overwrite::Replace
+    } else {
+        Overwrite::Refuse
+    };
+    if let Err(e) = mfile::write(&path, d, rms, overwrite) {
+        super::run::remove_created(&created);
+        return Err(e).with_context(|| format!("cannot write {}", path.display()));
+    }
+    Ok(path)
+}
+
+#[derive(Debug, Serialize)]
+struct EstimatorReport {
+    kind: EstimatorKind,
+    gain_form: GainForm,
+    gain_meaning: &'static str,
+    gain: Vec<f64>,
+    poles: Vec<ComplexValue>,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    structure: String,
+    state_names: Vec<String>,
+    phi: Vec<Vec<f64>>,
+    gamma: Vec<f64>,
+    h: Vec<f64>,
+    controllability: RankReport,
+    observability: RankReport,
+    k: Vec<f64>,
+    ki: Option<f64>,
+    nbar: f64,
+    nx: Vec<f64>,
+    nu: f64,
+    nv: Vec<f64>,
+    closed_loop_poles: Vec<ComplexValue>,
+    riccati_relative_residual: Option<f64>,
+    estimator: Option<EstimatorReport>,
+    trajectory: LoopMetrics,
+    command_limit_v: f64,
+    file: Option<PathBuf>,
+}
+
+impl Report {
+    fn new(d: &Design, metrics: &LoopMetrics, command_limit_v: f64, file: Option<PathBuf>) -> Self {
+        let estimator = d.estimator.as_ref().map(|e| EstimatorReport {
+            kind: e.kind,
+            gain_form: e.form,
+            gain_meaning: match e.form {
+                GainForm::Prediction => {
+                    "Lp: x̂(k+1) = Φx̂ + Γu + Lp(y − Hx̂) (python-control dlqe's L)"
+                }
+                GainForm::Current => "Lc: x̂(k) = x̄(k) + Lc(y(k) − Hx̄(k)) (MATLAB dlqe's M)",
+                GainForm::Reduced => "Lr: the reduced-order estimator's gain",
+            },
+            gain: e.gain.iter().copied().collect(),
+            poles: e.poles.clone(),
+        });
+        Report {
+            structure: mfile::structure_text(d),
+            state_names: d.plant.state_names.clone(),
+            phi: matrix_rows(&d.plant.phi),
+            gamma: d.plant.gamma.iter().copied().collect(),
+            h: d.plant.h.iter().copied().collect(),
+            controllability: d.controllability.clone(),
+            observability: d.observability.clone(),
+            k: d.gain.iter().copied().collect(),
+            ki: d.integral.map(|(ki, _)| ki),
+            nbar: d.nbar,
+            nx: d.ramp.nx.iter().copied().collect(),
+            nu: d.ramp.nu,
+            nv: d.ramp.nv.iter().copied().collect(),
+            closed_loop_poles: d.closed_loop_poles.clone(),
+            riccati_relative_residual: d.riccati_relative_residual,
+            estimator,
+            trajectory: *metrics,
+            command_limit_v,
+            file,
+        }
+    }
+}
+
+fn poles_text(poles: &[ComplexValue]) -> String {
+    let items: Vec<String> = poles
+        .iter()
+        .map(|p| {
+            if p.im == 0.0 {
+                format!("{:.6}", p.re)
+            } else {
+                format!("{:.6}{:+.6}j", p.re, p.im)
+            }
+        })
+        .collect();
+    items.join(", ")
+}
+
+fn print_text(out: &mut impl Write, r: &Report) -> Result<()> {
+    writeln!(out, "structure   {}", r.structure)?;
+    writeln!(out, "states      {}", r.state_names.join(", "))?;
+    writeln!(out, "K           {:?}", r.k)?;
+    if let Some(ki) = r.ki {
+        writeln!(out, "Ki          {ki:?}")?;
+    }
+    writeln!(
+        out,
+        "Nbar        {:?}  (Nx {:?}, Nu {:?}, Nv {:?})",
+        r.nbar, r.nx, r.nu, r.nv
+    )?;
+    writeln!(out, "poles       {}", poles_text(&r.closed_loop_poles))?;
+    if let Some(e) = &r.estimator {
+        writeln!(out, "L           {:?}  ({})", e.gain, e.gain_meaning)?;
+        writeln!(out, "est. poles  {}", poles_text(&e.poles))?;
+    }
+    super::simulate::print_metrics(out, &r.trajectory, r.command_limit_v)?;
+    if let Some(path) = &r.file {
+        writeln!(out, "wrote       {}", path.display())?;
+    }
+    Ok(())
+}
