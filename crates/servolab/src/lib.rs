@@ -30,6 +30,7 @@
 //! | the six controller forms, with their time base | [`controller`] | [`controller::Controller`], [`controller::SampledController`] |
 //! | the loop D·G, its closed loop and stability | [`feedback`] | [`feedback::Loop`] |
 //! | model files | [`model_file`] | [`model_file::ModelFile`] |
+//! | state-space design (Part II): realizations, placement, estimators, LQR, Kalman | [`statespace`] | [`statespace::design::design`] |
 //!
 //! ```
 //! use servolab::controller::{Controller, SampledController};
@@ -65,6 +66,7 @@ pub mod pipeline;
 pub mod poly;
 mod simd;
 pub mod simulate;
+pub mod statespace;
 pub mod trajectory;
 
 pub use error::{Error, Result};
