@@ -78,7 +78,10 @@ fn run_writes_every_output_and_agrees_with_the_library() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(files_under(a.path()), expected_files());
+    let (figures, others): (Vec<PathBuf>, Vec<PathBuf>) = files_under(a.path())
+        .into_iter()
+        .partition(|p| p.starts_with("figures"));
+    assert_eq!(others, expected_files());
 
     let mut config = RunConfig {
         output_dir: a.path().to_path_buf(),
@@ -140,6 +143,24 @@ fn run_writes_every_output_and_agrees_with_the_library() {
         &std::fs::read_to_string(a.path().join("report.html")).unwrap(),
         &library,
     );
+    // The figure files are the report crate's, byte for byte, for the library's result.
+    let report = servolab_report::render_run(&library).unwrap();
+    let mut expected: Vec<PathBuf> = report
+        .figures
+        .iter()
+        .map(|f| f.relative_path.clone())
+        .collect();
+    expected.sort();
+    assert_eq!(figures, expected);
+    assert!(figures.len() > 2 * library.designs.len(), "{figures:?}");
+    for f in &report.figures {
+        assert_eq!(
+            std::fs::read(a.path().join(&f.relative_path)).unwrap(),
+            f.bytes,
+            "{}",
+            f.relative_path.display()
+        );
+    }
 }
 
 /// The report parses, has every section, and every plot is one SVG panel with a caption.
@@ -152,19 +173,27 @@ fn check_report(html: &str, library: &servolab::pipeline::RunResult) {
         .map(|s| s.value().attr("id").unwrap_or("").to_string())
         .collect();
     for id in [
+        "summary",
         "data",
         "selection",
         "validation",
         "model",
         "trajectory",
-        "loop",
-        "summary",
-        "tradeoff",
+        "designs",
+        "compare",
     ] {
         assert!(ids.iter().any(|i| i == id), "missing section {id}: {ids:?}");
     }
-    let design_sections = ids.iter().filter(|i| i.starts_with("design-")).count();
-    assert_eq!(design_sections, library.designs.len());
+    assert_eq!(ids[0], "summary", "the results come first");
+    let design_parts = doc
+        .select(&select("section#designs details"))
+        .filter(|d| {
+            d.value()
+                .attr("id")
+                .is_some_and(|i| i.starts_with("design-"))
+        })
+        .count();
+    assert_eq!(design_parts, library.designs.len());
     let panels: Vec<_> = doc.select(&select("figure.plot div.panel")).collect();
     assert!(
         panels.len() > 6 * library.designs.len(),

@@ -44,7 +44,7 @@ pub fn render_loop_diagram(d: &LoopDiagram) -> String {
     let block = |s: &mut String, x: i32, w: i32, label: &str, sub: &str| {
         s.push_str(&format!(
             "<rect x=\"{x}\" y=\"55\" width=\"{w}\" height=\"50\" rx=\"4\" fill=\"#eef4fb\" stroke=\"#0072b2\"/>\n\
-             <text x=\"{}\" y=\"78\" text-anchor=\"middle\">{}</text>\n\
+             <text x=\"{}\" y=\"78\" text-anchor=\"middle\" font-size=\"13\">{}</text>\n\
              <text x=\"{}\" y=\"96\" text-anchor=\"middle\" font-size=\"11\" fill=\"#555\">{}</text>\n",
             x + w / 2,
             escape(label),
@@ -54,7 +54,7 @@ pub fn render_loop_diagram(d: &LoopDiagram) -> String {
     };
     let text = |s: &mut String, x: i32, y: i32, t: &str| {
         s.push_str(&format!(
-            "<text x=\"{x}\" y=\"{y}\" text-anchor=\"middle\">{}</text>\n",
+            "<text x=\"{x}\" y=\"{y}\" text-anchor=\"middle\" font-size=\"13\">{}</text>\n",
             escape(t)
         ));
     };

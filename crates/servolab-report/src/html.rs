@@ -1,9 +1,11 @@
 //! A small HTML document model rendered to one self-contained page.
 //!
-//! A [`Document`] is a title, a lead paragraph and [`Section`]s of [`Block`]s (paragraphs,
-//! tables, figures of inline SVG panels with a one-line caption, preformatted text). Rendering
-//! escapes all text, inlines the style sheet and references nothing outside the page, so the file
-//! can be mailed, archived or printed as it is. Sections get stable ids for the table of contents.
+//! A [`Document`] is a title, a lead paragraph, an optional summary shown before the table of
+//! contents, and [`Section`]s of [`Block`]s (paragraphs, lists, tables, numbered figures of inline
+//! SVG panels with a one-line caption, preformatted text, collapsible [`Block::Details`]).
+//! Rendering escapes all text, inlines the style sheet and references nothing outside the page, so
+//! the file can be mailed, archived or printed as it is (A4, each section on a new page, no figure
+//! cut across pages). Sections get stable ids for the table of contents.
 //!
 //! ```
 //! use servolab_report::html::{Block, Document, Section};
@@ -24,13 +26,23 @@ pub struct Table {
     pub caption: String,
 }
 
-/// A figure: one or more SVG panels stacked, with a one-line caption.
+/// A figure: one or more SVG panels in rows, with a number, a one-line caption and the name of
+/// the file that holds it too.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     /// Complete `<svg>` elements (trusted markup produced by [`crate::plot`]).
     pub panels: Vec<String>,
+    /// Panels to a row; a row fills the page width, each panel in proportion to its own width.
+    pub columns: usize,
+    /// The figure's number (its caption starts "Figure n.").
+    pub number: usize,
     /// The caption.
     pub caption: String,
+    /// Relative path of the figure's own files without the extension (`figures/07-lead-bode`);
+    /// empty for none.
+    pub file_stem: String,
+    /// Whether a `.csv` with the figure's data sits beside the `.svg`.
+    pub has_data: bool,
 }
 
 /// A piece of a section.
@@ -46,6 +58,17 @@ pub enum Block {
     Preformatted(String),
     /// A sub-heading.
     Heading(String),
+    /// A bulleted list of plain-text items.
+    List(Vec<String>),
+    /// A collapsible part: a one-line summary, and blocks shown when it is opened.
+    Details {
+        /// Anchor id.
+        id: String,
+        /// The line shown while closed.
+        summary: String,
+        /// The content.
+        blocks: Vec<Block>,
+    },
 }
 
 /// A titled section with an id.
@@ -77,6 +100,8 @@ pub struct Document {
     pub title: String,
     /// Text under the title.
     pub lead: String,
+    /// The section shown before the table of contents (unnumbered).
+    pub summary: Option<Section>,
     /// Sections in order.
     pub sections: Vec<Section>,
 }
@@ -87,6 +112,7 @@ impl Document {
         Document {
             title: title.into(),
             lead: String::new(),
+            summary: None,
             sections: Vec::new(),
         }
     }
@@ -105,9 +131,12 @@ impl Document {
             out.push_str(&format!("<p class=\"lead\">{}</p>", escape(&self.lead)));
         }
         out.push_str("</header>\n");
+        if let Some(summary) = &self.summary {
+            render_section(&mut out, None, summary);
+        }
         out.push_str(&self.contents());
         for (i, section) in self.sections.iter().enumerate() {
-            render_section(&mut out, i + 1, section);
+            render_section(&mut out, Some(i + 1), section);
         }
         out.push_str("</body>\n</html>\n");
         out
@@ -129,22 +158,47 @@ impl Document {
     }
 }
 
-fn render_section(out: &mut String, number: usize, section: &Section) {
+fn render_section(out: &mut String, number: Option<usize>, section: &Section) {
+    let number = number.map_or(String::new(), |n| format!("{n}. "));
     out.push_str(&format!(
-        "<section id=\"{}\">\n<h2>{number}. {}</h2>\n",
+        "<section id=\"{}\">\n<h2>{number}{}</h2>\n",
         escape(&section.id),
         escape(&section.title)
     ));
-    for block in &section.blocks {
+    render_blocks(out, &section.blocks);
+    out.push_str("</section>\n");
+}
+
+fn render_blocks(out: &mut String, blocks: &[Block]) {
+    for block in blocks {
         match block {
             Block::Paragraph(text) => out.push_str(&format!("<p>{}</p>\n", escape(text))),
             Block::Heading(text) => out.push_str(&format!("<h3>{}</h3>\n", escape(text))),
             Block::Preformatted(text) => out.push_str(&format!("<pre>{}</pre>\n", escape(text))),
             Block::Table(table) => render_table(out, table),
             Block::Figure(figure) => render_figure(out, figure),
+            Block::List(items) => {
+                out.push_str("<ul>");
+                for item in items {
+                    out.push_str(&format!("<li>{}</li>", escape(item)));
+                }
+                out.push_str("</ul>\n");
+            }
+            Block::Details {
+                id,
+                summary,
+                blocks,
+            } => {
+                out.push_str(&format!(
+                    "<details id=\"{}\"><summary>{}</summary>\n",
+                    escape(id),
+                    escape(summary)
+                ));
+                render_blocks(out, blocks);
+                out.push_str("</details>\n");
+            }
         }
     }
-    out.push_str("</section>\n");
 }
 
 fn render_table(out: &mut String, table: &Table) {
@@ -167,14 +221,35 @@ fn render_table(out: &mut String, table: &Table) {
 }
 
 fn render_figure(out: &mut String, figure: &Figure) {
-    out.push_str("<figure class=\"plot\">\n");
-    for panel in &figure.panels {
-        out.push_str("<div class=\"panel\">");
-        out.push_str(panel);
-        out.push_str("</div>\n");
-    }
     out.push_str(&format!(
-        "<figcaption>{}</figcaption></figure>\n",
+        "<figure class=\"plot\" id=\"figure-{}\">\n<div class=\"panels\">",
+        figure.number
+    ));
+    let columns = figure.columns.max(1);
+    for row in figure.panels.chunks(columns) {
+        let widths: Vec<u32> = row
+            .iter()
+            .map(|p| crate::plot::svg::size(p).map_or(1, |s| s.0))
+            .collect();
+        // A row one panel short of the columns keeps the width its panels would have in a full row.
+        let total = widths.iter().sum::<u32>() as f64 * columns as f64 / row.len() as f64;
+        for (panel, width) in row.iter().zip(widths) {
+            out.push_str(&format!(
+                "<div class=\"panel\" style=\"width:{:.2}%\">{panel}</div>",
+                100.0 * width as f64 / total
+            ));
+        }
+    }
+    let files = if figure.file_stem.is_empty() {
+        String::new()
+    } else if figure.has_data {
+        format!(" [{0}.svg, data {0}.csv]", escape(&figure.file_stem))
+    } else {
+        format!(" [{}.svg]", escape(&figure.file_stem))
+    };
+    out.push_str(&format!(
+        "</div><figcaption><b>Figure {}.</b> {}{files}</figcaption></figure>\n",
+        figure.number,
         escape(&figure.caption)
     ));
 }
@@ -199,25 +274,36 @@ pub fn escape(text: &str) -> String {
 /// across pages, navigation is not printed).
 const STYLE: &str = "
 body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; max-width: 60rem;
-       margin: 2rem auto; padding: 0 1rem; color: #1b1b1b; line-height: 1.45; }
-h1 { font-size: 1.8rem; margin-bottom: 0.2rem; }
-h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2rem; margin-top: 2.2rem; }
-h3 { margin-top: 1.6rem; }
-p.lead { color: #444; }
-nav ol { columns: 2; }
-figure { margin: 1.2rem 0; }
-figure.plot svg { display: block; max-width: 100%; height: auto; margin: 0 auto; }
+       margin: 1rem auto; padding: 0 1rem; color: #1b1b1b; line-height: 1.4; }
+h1 { font-size: 1.5rem; margin: 0.4rem 0 0.2rem; }
+h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2rem; margin-top: 2rem; font-size: 1.3rem; }
+h3 { margin-top: 1.4rem; }
+p.lead { color: #444; margin: 0.2rem 0; }
+section#summary h2 { margin-top: 0.6rem; }
+section#summary p, section#summary ul { margin: 0.3rem 0; }
+nav ol { columns: 3; margin: 0.3rem 0; }
+nav h2 { margin-top: 1rem; }
+figure { margin: 1rem 0; }
+figure.plot .panels { display: flex; flex-wrap: wrap; justify-content: center; }
+figure.plot .panel svg { display: block; width: 100%; height: auto; }
 figcaption { font-size: 0.9rem; color: #444; text-align: center; margin-top: 0.3rem; }
 table { border-collapse: collapse; margin: 0 auto; font-size: 0.88rem; }
-th, td { border: 1px solid #ccc; padding: 0.25rem 0.55rem; text-align: right; }
+th, td { border: 1px solid #ccc; padding: 0.2rem 0.5rem; text-align: right; }
 th { background: #f2f2f2; }
 td:first-child, th:first-child { text-align: left; }
+section#summary td:nth-child(2), section#summary td:nth-child(3) { text-align: left; }
 pre { background: #f6f6f6; padding: 0.6rem; overflow-x: auto; font-size: 0.85rem; }
+details { border: 1px solid #ddd; border-radius: 4px; padding: 0.3rem 0.8rem; margin: 0.5rem 0; }
+details > summary { cursor: pointer; font-weight: 600; }
+@page { size: A4; margin: 12mm; }
 @media print {
   nav { display: none; }
-  body { margin: 0; max-width: none; }
-  figure, table { break-inside: avoid; }
-  h2 { break-after: avoid; }
+  body { margin: 0; max-width: none; font-size: 10pt; }
+  section { break-before: page; }
+  section#summary { break-before: auto; }
+  figure, table, tr { break-inside: avoid; }
+  h2, h3, summary { break-after: avoid; }
+  details { border: none; padding: 0; }
 }
 ";
 
@@ -238,8 +324,12 @@ mod tests {
                     caption: "c".into(),
                 }),
                 Block::Figure(Figure {
-                    panels: vec!["<svg></svg>".into()],
+                    panels: vec!["<svg width=\"10\" height=\"5\"></svg>".into()],
+                    columns: 1,
+                    number: 3,
                     caption: "cap & more".into(),
+                    file_stem: "figures/03-x".into(),
+                    has_data: true,
                 }),
             ],
         ));
@@ -249,7 +339,10 @@ mod tests {
                 && page.contains("&lt;b&gt;")
                 && page.contains("cap &amp; more")
         );
-        assert!(page.contains("<svg></svg>"));
+        assert!(page.contains("<svg width=\"10\" height=\"5\"></svg>"));
+        assert!(
+            page.contains("Figure 3.</b> cap &amp; more [figures/03-x.svg, data figures/03-x.csv]")
+        );
         for external in ["http://", "https://", "src=", "<link"] {
             assert!(!page.contains(external), "{external}");
         }

@@ -1,10 +1,13 @@
 //! # servolab-report
 //!
-//! The servolab HTML report: SVG plots drawn with `plotters` and one self-contained HTML page.
-//! This crate renders result structs of the `servolab` library; it recomputes nothing.
+//! The servolab HTML report: SVG plots drawn with `plotters` and one self-contained HTML page,
+//! and every figure again as a file of its own. This crate renders result structs of the
+//! `servolab` library; it recomputes nothing.
 //!
-//! - [`plot`]: declarative plots (axes with units, series, guides) → SVG text;
-//! - [`html`]: the page model (sections, tables, figures) → HTML text;
+//! - [`plot`]: declarative plots (axes with units, series, guides) → SVG text, and their data
+//!   as CSV;
+//! - [`format`]: the one number format of tables, captions and axes;
+//! - [`html`]: the page model (sections, tables, figures, collapsible parts) → HTML text;
 //! - [`diagram`]: the block diagram of the brief's loop as SVG;
 //! - [`run`]: the report of `servolab run` ([`render_run`]).
 
@@ -12,6 +15,7 @@
 
 pub mod diagram;
 pub mod error;
+pub mod format;
 pub mod html;
 pub mod plot;
 pub mod run;

@@ -7,6 +7,7 @@
 //! ```text
 //! servolab-out/
 //!   report.html                    the report (self-contained)
+//!   figures/NN-name.svg, .csv      every figure of the report, and its data
 //!   summary.json                   predicted and lab figures of every design
 //!   model.json                     the chosen model (accepted by --model)
 //!   controllers/<initials><type>.m the submitted controller of each form
@@ -46,12 +47,9 @@ fn run_into(args: &RunArgs, config: &RunConfig, out_dir: &Path) -> Result<()> {
     let progress = Bars::new(show, true);
     let result = run_pipeline(config, &progress).context("the run failed; nothing was written")?;
     progress.finish();
-    let html = servolab_report::render_run(&result).context("cannot render the report")?;
+    let report = servolab_report::render_run(&result).context("cannot render the report")?;
     let mut files = result.outputs()?;
-    files.push(OutputFile {
-        relative_path: "report.html".into(),
-        bytes: html.into_bytes(),
-    });
+    files.extend(report.into_outputs());
     refuse_overwriting_inputs(config, &out_dir, &files)?;
     write_outputs(&out_dir, &files)?;
     let mut out = std::io::stdout().lock();

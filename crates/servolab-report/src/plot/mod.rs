@@ -1,0 +1,306 @@
+//! Declarative plots rendered to SVG text with `plotters`.
+//!
+//! A [`Plot`] says what to draw — axes with labels, units and scales, series of points with a
+//! style, horizontal and vertical guide lines (the ±4 V limits, a crossover frequency) and text
+//! notes — and [`render_svg`] draws it. Nothing here computes domain values: every point comes
+//! from a result struct. Points that cannot be drawn (non-finite, ≤ 0 on a log axis, or below a
+//! log axis's floor) are left out, and an axis range is taken from the data unless the plot fixes
+//! it. Log axes span whole decades and label only the decades; linear tick labels are written
+//! with [`crate::format`] (a power of ten common to an axis moves into its label). Text is at
+//! least 11 px; the legend goes to the corner with the least data under it, on a translucent
+//! background; notes are moved aside until they do not overlap. [`Plot::csv_rows`] gives the
+//! data of a panel as a table.
+//!
+//! ```
+//! use servolab_report::plot::{Axis, Plot, Series, render_svg};
+//! let plot = Plot::new(Axis::linear("t (s)"), Axis::linear("y (counts)"))
+//!     .with_series(Series::line("y", vec![0.0, 1.0, 2.0], vec![0.0, 1.0, 0.5]));
+//! let svg = render_svg(&plot).unwrap();
+//! assert!(svg.starts_with("<svg") && svg.contains("t (s)"));
+//! ```
+
+mod clip;
+mod render;
+pub mod svg;
+
+pub use render::render_svg;
+
+/// Decades a log axis shows below its largest value unless [`Axis::with_floor`] says otherwise.
+pub const DEFAULT_LOG_DECADES: f64 = 6.0;
+
+/// Linear or logarithmic axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// Linear.
+    Linear,
+    /// Base-10 logarithmic (positive values only).
+    Log,
+}
+
+/// One axis: its label (with units), scale and optional fixed range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Label, with units, e.g. "t (s)".
+    pub label: String,
+    /// Scale.
+    pub scale: Scale,
+    /// Fixed range; taken from the data when `None`.
+    pub range: Option<(f64, f64)>,
+    /// Log axes: the smallest value drawn (`None`: [`DEFAULT_LOG_DECADES`] below the largest).
+    pub floor: Option<f64>,
+}
+
+impl Axis {
+    /// A linear axis with a data-driven range.
+    pub fn linear(label: &str) -> Self {
+        Axis {
+            label: label.into(),
+            scale: Scale::Linear,
+            range: None,
+            floor: None,
+        }
+    }
+
+    /// A logarithmic axis with a data-driven range.
+    pub fn log(label: &str) -> Self {
+        Axis {
+            label: label.into(),
+            scale: Scale::Log,
+            range: None,
+            floor: None,
+        }
+    }
+
+    /// The same axis with a fixed range.
+    pub fn with_range(mut self, min: f64, max: f64) -> Self {
+        self.range = Some((min, max));
+        self
+    }
+
+    /// The same log axis drawing nothing below `floor` (a spectrum's numerical zeros).
+    pub fn with_floor(mut self, floor: f64) -> Self {
+        self.floor = Some(floor);
+        self
+    }
+}
+
+/// Marker shapes for point series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marker {
+    /// A small filled circle.
+    Dot,
+    /// An open circle (zeros in a pole-zero map).
+    Circle,
+    /// A cross (poles).
+    Cross,
+    /// A filled square (chosen closed-loop poles).
+    Square,
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// A solid line through the points.
+    Line,
+    /// A dashed line.
+    Dashed,
+    /// A thin light line (grids such as the z-plane ζ/ωn curves).
+    Faint,
+    /// Markers only.
+    Points(Marker),
+    /// A zero-order-hold staircase (sampled commands).
+    Steps,
+}
+
+/// A named series of points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend entry; an empty label keeps the series out of the legend.
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+    /// How to draw it.
+    pub style: Style,
+    /// Palette index (the series' position when `None`).
+    pub color: Option<usize>,
+}
+
+impl Series {
+    /// A solid line.
+    pub fn line(label: &str, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Series {
+            label: label.into(),
+            x,
+            y,
+            style: Style::Line,
+            color: None,
+        }
+    }
+
+    /// The same series drawn with another style.
+    pub fn styled(mut self, style: Style) -> Self {
+        self.style = style;
+        self
+    }
+
+    /// The same series in palette colour `index`.
+    pub fn colored(mut self, index: usize) -> Self {
+        self.color = Some(index);
+        self
+    }
+}
+
+/// A horizontal or vertical reference line with a label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Guide {
+    /// Horizontal (constant y) or vertical (constant x).
+    pub orientation: Orientation,
+    /// Where it is.
+    pub value: f64,
+    /// Text beside it.
+    pub label: String,
+}
+
+/// Direction of a [`Guide`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Orientation {
+    /// y = value.
+    Horizontal,
+    /// x = value.
+    Vertical,
+}
+
+/// A text note at a data point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Note {
+    /// Position, data coordinates.
+    pub at: (f64, f64),
+    /// Text.
+    pub text: String,
+}
+
+/// Everything one panel shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plot {
+    /// Optional title drawn above the panel.
+    pub title: String,
+    /// Horizontal axis.
+    pub x: Axis,
+    /// Vertical axis.
+    pub y: Axis,
+    /// The data.
+    pub series: Vec<Series>,
+    /// Reference lines.
+    pub guides: Vec<Guide>,
+    /// Text notes.
+    pub notes: Vec<Note>,
+    /// Size in pixels (SVG user units).
+    pub size: (u32, u32),
+    /// Keep one unit of x equal to one unit of y (the z-plane).
+    pub equal_aspect: bool,
+    /// Whether the labelled series get a legend (the caption may explain them instead).
+    pub legend: bool,
+}
+
+impl Plot {
+    /// An empty 720×300 panel with the given axes.
+    pub fn new(x: Axis, y: Axis) -> Self {
+        Plot {
+            title: String::new(),
+            x,
+            y,
+            series: Vec::new(),
+            guides: Vec::new(),
+            notes: Vec::new(),
+            size: (720, 300),
+            equal_aspect: false,
+            legend: true,
+        }
+    }
+
+    /// Adds a series.
+    pub fn with_series(mut self, series: Series) -> Self {
+        self.series.push(series);
+        self
+    }
+
+    /// Adds a guide line.
+    pub fn with_guide(mut self, orientation: Orientation, value: f64, label: &str) -> Self {
+        self.guides.push(Guide {
+            orientation,
+            value,
+            label: label.into(),
+        });
+        self
+    }
+
+    /// Adds a note.
+    pub fn with_note(mut self, at: (f64, f64), text: &str) -> Self {
+        self.notes.push(Note {
+            at,
+            text: text.into(),
+        });
+        self
+    }
+
+    /// Sets the title.
+    pub fn titled(mut self, title: &str) -> Self {
+        self.title = title.into();
+        self
+    }
+
+    /// Sets the size in pixels.
+    pub fn sized(mut self, width: u32, height: u32) -> Self {
+        self.size = (width, height);
+        self
+    }
+
+    /// The same plot without a legend.
+    pub fn without_legend(mut self) -> Self {
+        self.legend = false;
+        self
+    }
+
+    /// Makes the panel a square with equal x and y units.
+    pub fn square(mut self, side: u32) -> Self {
+        self.size = (side, side);
+        self.equal_aspect = true;
+        self
+    }
+}
+
+/// The header of [`Plot::csv_rows`]: one row per drawn point.
+pub const CSV_HEADER: &str = "panel,x axis,y axis,series,x,y\n";
+
+impl Plot {
+    /// The panel's data as CSV rows under [`CSV_HEADER`]: the panel number, the axis names, the
+    /// series and one point (a guide line is one row `guide: <label>` with the other coordinate
+    /// empty). Values are written in Rust's shortest round-trip form, so the file holds exactly
+    /// the numbers that were drawn.
+    pub fn csv_rows(&self, panel: usize) -> String {
+        let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+        let prefix = format!("{panel},{},{}", quote(&self.x.label), quote(&self.y.label));
+        let mut out = String::new();
+        for (i, s) in self.series.iter().enumerate() {
+            let name = if s.label.is_empty() {
+                quote(&format!("series {}", i + 1))
+            } else {
+                quote(&s.label)
+            };
+            for (x, y) in s.x.iter().zip(&s.y) {
+                out.push_str(&format!("{prefix},{name},{x},{y}\n"));
+            }
+        }
+        for g in &self.guides {
+            let name = quote(&format!("guide: {}", g.label));
+            let v = g.value;
+            match g.orientation {
+                Orientation::Horizontal => out.push_str(&format!("{prefix},{name},,{v}\n")),
+                Orientation::Vertical => out.push_str(&format!("{prefix},{name},{v},\n")),
+            }
+        }
+        out
+    }
+}

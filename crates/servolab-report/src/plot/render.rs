@@ -1,0 +1,772 @@
+//! Drawing a [`Plot`] with `plotters`: ranges, ticks, series, guides, notes and the legend.
+
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+use super::clip::{Window, staircase};
+use super::{Axis, DEFAULT_LOG_DECADES, Marker, Orientation, Plot, Scale, Series, Style};
+use crate::error::{ReportError, Result};
+use crate::format;
+
+/// Font sizes as plotters takes them: it writes 1/1.24 of the size into the SVG, so 14 gives
+/// 11.3 px text (the smallest in any figure), 15 the axis names, 17 the titles.
+const TEXT: f64 = 14.0;
+const AXIS_NAME: f64 = 15.0;
+const TITLE: f64 = 17.0;
+
+/// The Okabe–Ito palette (distinguishable with the common colour-vision deficiencies).
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(120, 120, 120),
+    RGBColor(0, 0, 0),
+];
+
+fn color(index: usize) -> RGBColor {
+    PALETTE[index % PALETTE.len()]
+}
+
+/// Renders a plot as one `<svg>` element (compacted: [`super::svg::compact`]).
+pub fn render_svg(plot: &Plot) -> Result<String> {
+    let (x_range, y_range) = ranges(plot)?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, plot.size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        match (plot.x.scale, plot.y.scale) {
+            (Scale::Linear, Scale::Linear) => draw(&root, plot, linear(x_range), linear(y_range)),
+            (Scale::Log, Scale::Linear) => draw(&root, plot, log(x_range), linear(y_range)),
+            (Scale::Linear, Scale::Log) => draw(&root, plot, linear(x_range), log(y_range)),
+            (Scale::Log, Scale::Log) => draw(&root, plot, log(x_range), log(y_range)),
+        }?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(super::svg::compact(&svg))
+}
+
+fn linear((a, b): (f64, f64)) -> RangedCoordf64 {
+    (a..b).into()
+}
+
+fn log((a, b): (f64, f64)) -> LogCoord<f64> {
+    (a..b).log_scale().into()
+}
+
+fn draw_error<E: std::fmt::Display>(e: E) -> ReportError {
+    ReportError::Plot {
+        reason: e.to_string(),
+    }
+}
+
+/// The smallest value a log axis draws: its floor, or [`DEFAULT_LOG_DECADES`] below the largest
+/// positive value of `values`.
+fn log_floor(axis: &Axis, values: impl Iterator<Item = f64>) -> f64 {
+    if let Some(floor) = axis.floor {
+        return floor;
+    }
+    let top = values
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold(0.0f64, f64::max);
+    if top > 0.0 {
+        top * 10f64.powf(-DEFAULT_LOG_DECADES)
+    } else {
+        0.0
+    }
+}
+
+/// The floors of the two axes (0 on linear axes, where nothing is below the floor).
+fn floors(plot: &Plot) -> (f64, f64) {
+    let all = |pick: fn(&Series) -> &Vec<f64>| {
+        plot.series
+            .iter()
+            .flat_map(move |s| pick(s).iter().copied())
+    };
+    let floor = |axis: &Axis, values| match axis.scale {
+        Scale::Linear => f64::NEG_INFINITY,
+        Scale::Log => log_floor(axis, values),
+    };
+    (floor(&plot.x, all(|s| &s.x)), floor(&plot.y, all(|s| &s.y)))
+}
+
+/// True if the point can be drawn on these scales, at or above the floors.
+fn drawable(plot: &Plot, floors: (f64, f64), x: f64, y: f64) -> bool {
+    let ok = |v: f64, s: Scale, floor: f64| {
+        v.is_finite() && (s == Scale::Linear || (v > 0.0 && v >= floor))
+    };
+    ok(x, plot.x.scale, floors.0) && ok(y, plot.y.scale, floors.1)
+}
+
+/// The axis ranges: fixed, or the data's extent with a 5 % margin on linear axes and whole
+/// decades on log axes.
+fn ranges(plot: &Plot) -> Result<((f64, f64), (f64, f64))> {
+    let fl = floors(plot);
+    let points = || {
+        plot.series
+            .iter()
+            .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
+            .filter(move |&(x, y)| drawable(plot, fl, x, y))
+    };
+    let extent = |values: Vec<f64>, axis: &Axis, guides: Vec<f64>| -> Result<(f64, f64)> {
+        if let Some((a, b)) = axis.range {
+            return Ok((a, b));
+        }
+        let all: Vec<f64> = values
+            .into_iter()
+            .chain(guides)
+            .filter(|v| v.is_finite() && (axis.scale == Scale::Linear || *v > 0.0))
+            .collect();
+        let (lo, hi) = all
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        if !lo.is_finite() {
+            return Err(ReportError::Plot {
+                reason: format!("no drawable data for '{}'", axis.label),
+            });
+        }
+        Ok(pad(lo, hi, axis.scale))
+    };
+    let guide_values = |o: Orientation| -> Vec<f64> {
+        plot.guides
+            .iter()
+            .filter(|g| g.orientation == o)
+            .map(|g| g.value)
+            .collect()
+    };
+    let mut x = extent(
+        points().map(|p| p.0).collect(),
+        &plot.x,
+        guide_values(Orientation::Vertical),
+    )?;
+    let mut y = extent(
+        points().map(|p| p.1).collect(),
+        &plot.y,
+        guide_values(Orientation::Horizontal),
+    )?;
+    if plot.equal_aspect {
+        let half = ((x.1 - x.0).max(y.1 - y.0)) / 2.0;
+        let (cx, cy) = ((x.0 + x.1) / 2.0, (y.0 + y.1) / 2.0);
+        x = (cx - half, cx + half);
+        y = (cy - half, cy + half);
+    }
+    Ok((x, y))
+}
+
+fn pad(lo: f64, hi: f64, scale: Scale) -> (f64, f64) {
+    match scale {
+        Scale::Linear => {
+            let span = if hi > lo { hi - lo } else { lo.abs().max(1.0) };
+            (lo - 0.05 * span, hi + 0.05 * span)
+        }
+        Scale::Log => {
+            // Whole decades, at least one: the decade ticks are the labels.
+            let a = lo.log10().floor();
+            let b = hi.log10().ceil().max(a + 1.0);
+            // A hair wider, so that rounding in plotters' log10 keeps both end decades ticked.
+            (10f64.powf(a) * (1.0 - 1e-9), 10f64.powf(b) * (1.0 + 1e-9))
+        }
+    }
+}
+
+/// How an axis writes its tick labels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ticks {
+    scale: Scale,
+    /// Labels show value / 10^exponent (a multiple of 3; 0 for none).
+    exponent: i32,
+    /// Decimal places of the scaled labels.
+    places: usize,
+    /// How many labels plotters may place.
+    count: usize,
+}
+
+impl Ticks {
+    fn of(axis: &Axis, (lo, hi): (f64, f64), length_px: u32, px_per_label: u32) -> Self {
+        let fit = ((length_px / px_per_label) as usize).clamp(3, 10);
+        if axis.scale == Scale::Log {
+            let decades = (hi / lo).log10().round().max(1.0) as usize;
+            return Ticks {
+                scale: Scale::Log,
+                exponent: 0,
+                places: 0,
+                count: decades.min(fit),
+            };
+        }
+        let top = lo.abs().max(hi.abs());
+        let exponent = if top >= 1e4 || (top < 1e-2 && top > 0.0) {
+            3 * (top.log10().floor() as i32).div_euclid(3)
+        } else {
+            0
+        };
+        let step = (hi - lo) / fit as f64 / 10f64.powi(exponent);
+        let places = if step > 0.0 {
+            (1.0 - step.log10().floor()).max(0.0) as usize
+        } else {
+            0
+        };
+        Ticks {
+            scale: Scale::Linear,
+            exponent,
+            places,
+            count: fit,
+        }
+    }
+
+    fn label(&self, v: f64) -> String {
+        match self.scale {
+            Scale::Log => {
+                let e = v.log10().round();
+                if (v / 10f64.powf(e) - 1.0).abs() < 1e-9 {
+                    format::power_of_ten(e as i32)
+                } else {
+                    String::new()
+                }
+            }
+            Scale::Linear => format::decimals(v / 10f64.powi(self.exponent), self.places),
+        }
+    }
+
+    /// The axis name with the common power of ten inside its unit: `y (10³ counts)`.
+    fn axis_name(&self, label: &str) -> String {
+        if self.exponent == 0 {
+            return label.into();
+        }
+        let power = format::power_of_ten(self.exponent);
+        match label.rfind('(') {
+            Some(i) if label.ends_with(')') => {
+                format!("{}({power} {}", &label[..i], &label[i + 1..])
+            }
+            _ => format!("{label} (×{power})"),
+        }
+    }
+}
+
+fn draw<X, Y>(root: &DrawingArea<SVGBackend<'_>, Shift>, plot: &Plot, x: X, y: Y) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let (xr, yr) = (x.range(), y.range());
+    let x_ticks = Ticks::of(&plot.x, (xr.start, xr.end), plot.size.0, 80);
+    let y_ticks = Ticks::of(&plot.y, (yr.start, yr.end), plot.size.1, 45);
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .margin(10)
+        .margin_right(18)
+        .x_label_area_size(44)
+        .y_label_area_size(62);
+    if !plot.title.is_empty() {
+        builder.caption(&plot.title, ("sans-serif", TITLE));
+    }
+    let mut chart = builder.build_cartesian_2d(x, y).map_err(draw_error)?;
+    let x_format = |v: &f64| x_ticks.label(*v);
+    let y_format = |v: &f64| y_ticks.label(*v);
+    let (x_name, y_name) = (
+        x_ticks.axis_name(&plot.x.label),
+        y_ticks.axis_name(&plot.y.label),
+    );
+    chart
+        .configure_mesh()
+        .x_desc(x_name)
+        .y_desc(y_name)
+        .x_labels(x_ticks.count)
+        .y_labels(y_ticks.count)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .max_light_lines(0)
+        .label_style(("sans-serif", TEXT))
+        .axis_desc_style(("sans-serif", AXIS_NAME))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .draw()
+        .map_err(draw_error)?;
+    let fl = floors(plot);
+    for (i, series) in plot.series.iter().enumerate() {
+        draw_series(
+            &mut chart,
+            plot,
+            fl,
+            series,
+            color(series.color.unwrap_or(i)),
+        )?;
+    }
+    draw_guides(&mut chart, plot)?;
+    draw_notes(&mut chart, plot, fl)?;
+    if plot.legend && plot.series.iter().any(|s| !s.label.is_empty()) {
+        let corner = legend_corner(plot, fl, &chart);
+        chart
+            .configure_series_labels()
+            .position(corner)
+            .label_font(("sans-serif", TEXT))
+            .background_style(WHITE.mix(0.7))
+            .border_style(RGBColor(190, 190, 190))
+            .draw()
+            .map_err(draw_error)?;
+    }
+    Ok(())
+}
+
+type Chart<'a, 'b, X, Y> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>;
+
+/// The corner whose legend-sized box covers the fewest data points (ties: the first listed).
+fn legend_corner<X, Y>(
+    plot: &Plot,
+    fl: (f64, f64),
+    chart: &Chart<'_, '_, X, Y>,
+) -> SeriesLabelPosition
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let labels: Vec<&str> = plot
+        .series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| s.label.as_str())
+        .collect();
+    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let (w, h) = (
+        40 + (6.5 * longest as f64) as i32,
+        20 * labels.len() as i32 + 10,
+    );
+    let area = chart.plotting_area();
+    let ((x0, y0), (x1, y1)) = {
+        let r = area.get_pixel_range();
+        ((r.0.start, r.1.start), (r.0.end, r.1.end))
+    };
+    let xm = (x0 + x1 - w) / 2;
+    let candidates = [
+        (SeriesLabelPosition::UpperRight, (x1 - w, y0)),
+        (SeriesLabelPosition::UpperLeft, (x0, y0)),
+        (SeriesLabelPosition::LowerRight, (x1 - w, y1 - h)),
+        (SeriesLabelPosition::LowerLeft, (x0, y1 - h)),
+        (SeriesLabelPosition::UpperMiddle, (xm, y0)),
+        (SeriesLabelPosition::LowerMiddle, (xm, y1 - h)),
+    ];
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let (xr, yr) = (&xr, &yr);
+    // Guide lines and their labels count as data: ten points along each line.
+    let guides = plot.guides.iter().flat_map(|g| {
+        (0..=10).map(move |i| {
+            let f = f64::from(i) / 10.0;
+            let along = |r: &std::ops::Range<f64>, scale: Scale| match scale {
+                Scale::Log => r.start * (r.end / r.start).powf(f),
+                Scale::Linear => r.start + f * (r.end - r.start),
+            };
+            match g.orientation {
+                Orientation::Horizontal => (along(xr, plot.x.scale), g.value),
+                Orientation::Vertical => (g.value, along(yr, plot.y.scale)),
+            }
+        })
+    });
+    let mut pixels: Vec<(i32, i32)> = plot
+        .series
+        .iter()
+        .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
+        .chain(guides)
+        .filter(|&(x, y)| drawable(plot, fl, x, y))
+        .map(|p| chart.backend_coord(&p))
+        .collect();
+    // So do the guides' labels (placed as in `draw_guides`), a point every 6 px along each.
+    let mut verticals = 0;
+    for g in &plot.guides {
+        let (at, (dx, dy)) = match g.orientation {
+            Orientation::Horizontal => ((xr.start, g.value), (4, -10)),
+            Orientation::Vertical => {
+                verticals += 1;
+                ((g.value, yr.end), (4, 10 + 16 * (verticals - 1)))
+            }
+        };
+        let (px, py) = chart.backend_coord(&at);
+        let length = (6.5 * g.label.chars().count() as f64) as i32;
+        pixels.extend((0..=length / 6).map(|i| (px + dx + 6 * i, py + dy)));
+    }
+    let covered = |(cx, cy): (i32, i32)| {
+        pixels
+            .iter()
+            .filter(|&&(px, py)| px >= cx && px <= cx + w && py >= cy && py <= cy + h)
+            .count()
+    };
+    candidates
+        .into_iter()
+        .min_by_key(|&(_, at)| covered(at))
+        .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
+}
+
+fn draw_series<X, Y>(
+    chart: &mut Chart<'_, '_, X, Y>,
+    plot: &Plot,
+    fl: (f64, f64),
+    s: &Series,
+    c: RGBColor,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let points: Vec<(f64, f64)> =
+        s.x.iter()
+            .copied()
+            .zip(s.y.iter().copied())
+            .filter(|&(x, y)| drawable(plot, fl, x, y))
+            .collect();
+    let points = if s.style == Style::Steps {
+        staircase(&points)
+    } else {
+        points
+    };
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let window = Window::of(plot, (xr.start, xr.end), (yr.start, yr.end));
+    match s.style {
+        Style::Points(marker) => draw_markers(chart, s, &window, points, marker, c),
+        _ => draw_lines(chart, s, &window, &points, c),
+    }
+}
+
+fn draw_lines<X, Y>(
+    chart: &mut Chart<'_, '_, X, Y>,
+    s: &Series,
+    window: &Window,
+    points: &[(f64, f64)],
+    c: RGBColor,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let style = match s.style {
+        Style::Faint => c.mix(0.35).stroke_width(1),
+        _ => c.stroke_width(2),
+    };
+    let legend =
+        move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2));
+    // Lines are cut where they leave the axes (plotters would pin them to the border).
+    for (i, piece) in window.clip(points).into_iter().enumerate() {
+        let drawn = if s.style == Style::Dashed {
+            chart.draw_series(DashedLineSeries::new(piece, 6, 4, style))
+        } else {
+            chart.draw_series(LineSeries::new(piece, style))
+        }
+        .map_err(draw_error)?;
+        if i == 0 && !s.label.is_empty() {
+            drawn.label(s.label.clone()).legend(legend);
+        }
+    }
+    Ok(())
+}
+
+fn draw_markers<X, Y>(
+    chart: &mut Chart<'_, '_, X, Y>,
+    s: &Series,
+    window: &Window,
+    points: Vec<(f64, f64)>,
+    marker: Marker,
+    c: RGBColor,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let inside: Vec<_> = points.into_iter().filter(|&p| window.contains(p)).collect();
+    let label = s.label.clone();
+    let labelled = !s.label.is_empty();
+    // Each legend entry shows the marker itself, at the legend's anchor point.
+    let at = |(x, y): (i32, i32)| (x + 9, y);
+    // Draws `Shape::new(point, size, style)` at every point, and the same in the legend.
+    macro_rules! shapes {
+        ($shape:ident, $size:expr, $style:expr) => {{
+            let drawn = chart
+                .draw_series(inside.into_iter().map(|p| $shape::new(p, $size, $style)))
+                .map_err(draw_error)?;
+            if labelled {
+                drawn
+                    .label(label)
+                    .legend(move |p| $shape::new(at(p), $size, $style));
+            }
+        }};
+    }
+    match marker {
+        Marker::Dot => shapes!(Circle, 2, c.filled()),
+        Marker::Circle => shapes!(Circle, 5, c.stroke_width(2)),
+        Marker::Cross => shapes!(Cross, 5, c.stroke_width(2)),
+        // A 9-pixel square centred on the point (a zero-size data rectangle would vanish).
+        Marker::Square => {
+            let drawn =
+                chart
+                    .draw_series(inside.into_iter().map(|p| {
+                        EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], c.filled())
+                    }))
+                    .map_err(draw_error)?;
+            if labelled {
+                drawn.label(label).legend(move |p| {
+                    let (x, y) = at(p);
+                    Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], c.filled())
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn draw_guides<X, Y>(chart: &mut Chart<'_, '_, X, Y>, plot: &Plot) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let style = RGBColor(150, 40, 40).stroke_width(1);
+    let font = ("sans-serif", TEXT)
+        .into_font()
+        .color(&RGBColor(150, 40, 40));
+    let mut verticals = 0;
+    for g in &plot.guides {
+        let (a, b) = match g.orientation {
+            Orientation::Horizontal => ((xr.start, g.value), (xr.end, g.value)),
+            Orientation::Vertical => ((g.value, yr.start), (g.value, yr.end)),
+        };
+        // A guide spans the axes, below any floor: only its own value must be drawable.
+        let no_floor = (0.0, 0.0);
+        if !(drawable(plot, no_floor, a.0, a.1) && drawable(plot, no_floor, b.0, b.1)) {
+            continue;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(vec![a, b], 4, 4, style))
+            .map_err(draw_error)?;
+        // The label sits just inside the axes: above a horizontal line at the left, beside a
+        // vertical line at the top, each vertical line's label one line below the previous one.
+        let (at, offset) = match g.orientation {
+            Orientation::Horizontal => (a, (4, -16)),
+            Orientation::Vertical => {
+                verticals += 1;
+                (b, (4, 4 + 16 * (verticals - 1)))
+            }
+        };
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at(at) + Text::new(g.label.clone(), offset, font.clone()),
+            ))
+            .map_err(draw_error)?;
+    }
+    Ok(())
+}
+
+/// Notes, each moved to the first of a few offsets where its box overlaps no earlier note and
+/// no note's point (the marker it labels).
+fn draw_notes<X, Y>(chart: &mut Chart<'_, '_, X, Y>, plot: &Plot, fl: (f64, f64)) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    const OFFSETS: [(i32, i32); 12] = [
+        (7, -7),
+        (7, -22),
+        (7, 8),
+        (-7, -7),
+        (-7, -22),
+        (-7, 8),
+        (7, -37),
+        (7, 23),
+        (-7, -37),
+        (-7, 23),
+        (7, -52),
+        (7, 38),
+    ];
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let inside = |(x, y): (f64, f64)| {
+        let within =
+            |v: f64, r: &std::ops::Range<f64>| v >= r.start.min(r.end) && v <= r.start.max(r.end);
+        within(x, &xr) && within(y, &yr)
+    };
+    let notes: Vec<_> = plot
+        .notes
+        .iter()
+        .filter(|n| drawable(plot, fl, n.at.0, n.at.1) && inside(n.at))
+        .map(|n| (n, chart.backend_coord(&n.at)))
+        .collect();
+    // The labelled points are obstacles from the start.
+    let mut placed: Vec<(i32, i32, i32, i32)> = notes
+        .iter()
+        .map(|(_, (x, y))| (x - 5, y - 5, x + 5, y + 5))
+        .collect();
+    for (note, (px, py)) in notes {
+        let width = (6.5 * note.text.chars().count() as f64) as i32;
+        let boxed = |(dx, dy): (i32, i32)| {
+            let x = if dx < 0 { px + dx - width } else { px + dx };
+            (x, py + dy, x + width, py + dy + 14)
+        };
+        let overlaps = |b: (i32, i32, i32, i32)| {
+            placed
+                .iter()
+                .any(|p| b.0 < p.2 && p.0 < b.2 && b.1 < p.3 && p.1 < b.3)
+        };
+        let offset = OFFSETS
+            .iter()
+            .copied()
+            .find(|&o| !overlaps(boxed(o)))
+            .unwrap_or(OFFSETS[0]);
+        let b = boxed(offset);
+        placed.push(b);
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at(note.at)
+                    + Text::new(
+                        note.text.clone(),
+                        (b.0 - px, offset.1),
+                        ("sans-serif", TEXT),
+                    ),
+            ))
+            .map_err(draw_error)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::{Axis, Series};
+    #[test]
+    fn every_style_and_scale_renders() {
+        for (xs, ys) in [
+            (Scale::Linear, Scale::Linear),
+            (Scale::Log, Scale::Log),
+            (Scale::Log, Scale::Linear),
+        ] {
+            let axis = |s: Scale, l: &str| Axis {
+                label: l.into(),
+                scale: s,
+                range: None,
+                floor: None,
+            };
+            let x: Vec<f64> = (1..50).map(f64::from).collect();
+            let y: Vec<f64> = x.iter().map(|v| v * v).collect();
+            let mut plot = Plot::new(axis(xs, "f (Hz)"), axis(ys, "|X| (counts)"))
+                .titled("all styles")
+                .with_guide(Orientation::Horizontal, 100.0, "limit")
+                .with_guide(Orientation::Vertical, 10.0, "wc")
+                .with_note((5.0, 25.0), "note");
+            for (i, style) in [
+                Style::Line,
+                Style::Dashed,
+                Style::Faint,
+                Style::Steps,
+                Style::Points(Marker::Cross),
+                Style::Points(Marker::Circle),
+                Style::Points(Marker::Square),
+                Style::Points(Marker::Dot),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                plot = plot.with_series(
+                    Series::line(
+                        &format!("s{i}"),
+                        x.clone(),
+                        y.iter().map(|v| v + i as f64).collect(),
+                    )
+                    .styled(style),
+                );
+            }
+            let svg = render_svg(&plot).unwrap();
+            assert!(svg.contains("f (Hz)") && svg.contains("|X| (counts)") && svg.contains("s7"));
+        }
+    }
+
+    #[test]
+    fn undrawable_points_are_dropped_and_empty_plots_refused() {
+        let plot = Plot::new(Axis::log("x"), Axis::linear("y")).with_series(Series::line(
+            "a",
+            vec![-1.0, 0.0, 1.0, f64::NAN, 2.0],
+            vec![1.0, 2.0, 3.0, 4.0, f64::INFINITY],
+        ));
+        assert!(render_svg(&plot).is_ok());
+        let empty = Plot::new(Axis::log("x"), Axis::linear("y")).with_series(Series::line(
+            "a",
+            vec![-1.0],
+            vec![1.0],
+        ));
+        assert!(render_svg(&empty).is_err());
+    }
+
+    /// A line inside the window stays one piece, although the end of a clipped segment,
+    /// a + 1·(b − a), need not be the next segment's start b bit for bit.
+    #[test]
+    fn equal_aspect_makes_square_ranges() {
+        let plot = Plot::new(Axis::linear("Re z"), Axis::linear("Im z"))
+            .with_series(Series::line("", vec![-1.0, 1.0], vec![-0.2, 0.2]))
+            .square(400);
+        let (x, y) = ranges(&plot).unwrap();
+        assert!(((x.1 - x.0) - (y.1 - y.0)).abs() < 1e-12);
+    }
+
+    /// The Fourier plot's defect: one numerical zero (1e-14) among values near 1e2 squashed the
+    /// data. The floor keeps it out, the axis spans whole decades, and every tick label is a
+    /// decade that reads back as a number.
+    #[test]
+    fn log_axes_have_a_floor_and_decade_labels() {
+        let x: Vec<f64> = (1..=40).map(f64::from).collect();
+        let mut y: Vec<f64> = x.iter().map(|v| 300.0 / (v * v)).collect();
+        y[20] = 1e-14;
+        let plot = Plot::new(Axis::log("f (Hz)"), Axis::log("|R| (counts·s)"))
+            .with_series(Series::line("r", x, y));
+        let (_, (lo, hi)) = ranges(&plot).unwrap();
+        assert!(
+            (lo / 0.1 - 1.0).abs() < 1e-8 && (hi / 1000.0 - 1.0).abs() < 1e-8,
+            "0.1875 … 300 in whole decades: {lo} … {hi}"
+        );
+        let svg = render_svg(&plot).unwrap();
+        let labels = crate::plot::svg::text_elements(&svg);
+        for decade in ["10⁻¹", "1", "10", "100", "10³"] {
+            assert!(
+                labels.iter().any(|(t, _)| t == decade),
+                "{decade}: {labels:?}"
+            );
+        }
+        for (text, size) in &labels {
+            assert!(*size >= 11.0, "{text} at {size} px");
+        }
+    }
+
+    /// Large values move their power of ten into the axis name instead of `500000.0`.
+    #[test]
+    fn large_linear_ticks_share_a_power_of_ten() {
+        let plot = Plot::new(Axis::linear("t (s)"), Axis::linear("y (counts)")).with_series(
+            Series::line("y", vec![0.0, 10.0, 20.0], vec![0.0, 250_000.0, 510_000.0]),
+        );
+        let svg = render_svg(&plot).unwrap();
+        let labels = crate::plot::svg::text_elements(&svg);
+        assert!(
+            labels.iter().any(|(t, _)| t == "y (10³ counts)"),
+            "{labels:?}"
+        );
+        assert!(labels.iter().any(|(t, _)| t == "500"), "{labels:?}");
+        assert!(!svg.contains("500000"));
+    }
+
+    /// The legend goes where the data are not: a line along the top puts it at the bottom.
+    #[test]
+    fn the_legend_avoids_the_data() {
+        let x: Vec<f64> = (0..100).map(f64::from).collect();
+        let top: Vec<f64> = x.iter().map(|_| 10.0).collect();
+        let mut low = vec![f64::NAN; 100];
+        low[0] = 0.0;
+        let plot = Plot::new(Axis::linear("x (s)"), Axis::linear("y (V)"))
+            .with_series(Series::line("a long legend entry", x.clone(), top))
+            .with_series(Series::line("", x, low).styled(Style::Points(Marker::Dot)));
+        let svg = render_svg(&plot).unwrap();
+        let legend_y = crate::plot::svg::text_elements_at(&svg)
+            .into_iter()
+            .find(|(t, _)| t == "a long legend entry")
+            .map(|(_, y)| y)
+            .unwrap();
+        assert!(
+            legend_y > plot.size.1 as f64 / 2.0,
+            "legend at y = {legend_y}"
+        );
+    }
+}

@@ -1,0 +1,454 @@
+//! One collapsible part per design: D(z) and its parameters, the figures predicted against the
+//! rig with the missed specifications, the root locus on the labelled ζ/ωn grid with the step
+//! response, the Bode diagram with its margins, and the run on the trajectory.
+
+use servolab::closed_loop::LoopSamples;
+use servolab::design::files::DesignMethod;
+use servolab::pipeline::{DesignOutcome, RunResult};
+
+use super::summary::misses;
+use super::{Figures, lab_label, method_name};
+use crate::error::Result;
+use crate::format;
+use crate::html::{Block, Section, Table};
+use crate::plot::{Axis, Marker, Orientation, Plot, Series, Style};
+
+/// The designs section: one `<details>` per design, closed until opened.
+pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
+    let mut blocks = vec![Block::Paragraph(format!(
+        "{} designs, each by pole placement for ζ = {} and ωn = {} rad/s{}. Open a design for its figures.",
+        r.designs.len(),
+        format::number(r.target.damping_ratio, 3),
+        format::number(r.target.natural_frequency_rad_s, 4),
+        if r.designs.iter().any(|d| d.method == DesignMethod::Tuned) {
+            ", or tuned for the lowest RMS within the specifications"
+        } else {
+            ""
+        }
+    ))];
+    for (i, d) in r.designs.iter().enumerate() {
+        blocks.push(design_block(r, i, d, figures)?);
+    }
+    Ok(Section::new("designs", "The designs", blocks))
+}
+
+fn design_block(
+    r: &RunResult,
+    i: usize,
+    d: &DesignOutcome,
+    figures: &mut Figures,
+) -> Result<Block> {
+    let p = &d.predicted;
+    let name = format!("{} ({})", d.kind, method_name(d.method));
+    let missed = misses(r, d);
+    let mut params = p
+        .controller
+        .parameters()
+        .iter()
+        .map(|(n, v)| format!("{n} = {}", format::number(*v, 6)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if let Some(g) = p.parallel_gains {
+        params.push_str(&format!(
+            "; as PID gains (backward-Euler reading s ≈ (z − 1)/(T z)): Kp = {} V/count, Ki = {} V/(count·s), Kd = {} V·s/count",
+            format::number(g.kp, 4),
+            format::number(g.ki_per_s, 4),
+            format::number(g.kd_s, 4)
+        ));
+    }
+    let summary = format!(
+        "{name}: predicted RMS {} counts, {} RMS {} counts{}{}",
+        format::optional(p.rms_error_counts, 4),
+        lab_label(r),
+        format::optional(d.lab.as_ref().map(|l| l.metrics.rms_error_counts), 4),
+        if d.submitted { "; submitted" } else { "" },
+        if missed.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; ✗ {}",
+                missed
+                    .iter()
+                    .map(|m| m.what.as_str())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        }
+    );
+    let mut rows = figures_rows(d);
+    for m in &missed {
+        rows.push(vec![
+            format!("✗ missed: {}", m.what),
+            "—".into(),
+            "—".into(),
+        ]);
+    }
+    let kind = d.kind.to_string();
+    let blocks = vec![
+        Block::Paragraph(format!(
+            "D(z) = {} = {} with {params}. {}{}{}",
+            d.kind.formula(),
+            p.controller_transfer_function,
+            d.rule,
+            if d.rule.ends_with('.') { "" } else { "." },
+            if d.submitted {
+                " This is the submitted design of its form."
+            } else {
+                ""
+            }
+        )),
+        Block::Table(Table {
+            header: vec!["figure".into(), "predicted".into(), lab_label(r).into()],
+            rows,
+            caption: "Predicted (chosen model, linear loop with the limit) against the lab run."
+                .into(),
+        }),
+        figures.plot(
+            &format!("{kind} {} root locus", method_name(d.method)),
+            3,
+            &[
+                root_locus_plot(r, d, RootLocusView::Full),
+                root_locus_plot(r, d, RootLocusView::NearOne),
+                step_plot(d),
+            ],
+            &format!("{name}: root locus of D(z)G(z) over the gain K on the z-plane grid of constant ζ and constant ωn (rad/s), ωn labelled on the unit disk, ζ near z = 1; × open-loop poles, ○ zeros, ■ the closed-loop poles of this design. Right: the closed-loop unit-step response on the chosen model."),
+        )?,
+        figures.plot(
+            &format!("{kind} {} bode", method_name(d.method)),
+            2,
+            &bode_plots(d),
+            &bode_caption(&name, d),
+        )?,
+        figures.plot(
+            &format!("{kind} {} trajectory", method_name(d.method)),
+            3,
+            &run_plots(r, d),
+            &format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_label(r)),
+        )?,
+    ];
+    Ok(Block::Details {
+        id: format!("design-{i}-{kind}"),
+        summary,
+        blocks,
+    })
+}
+
+/// Where to write a grid curve's label: from the curve's start (constant-ωn curves, at ζ = 0) or
+/// from its middle (constant-ζ spirals), the first point inside the view.
+fn label_point(
+    points: &[[f64; 2]],
+    window: Option<((f64, f64), (f64, f64))>,
+    at_start: bool,
+) -> Option<(f64, f64)> {
+    let inside = |p: &[f64; 2]| {
+        window.is_none_or(|((x0, x1), (y0, y1))| {
+            let (mx, my) = (0.04 * (x1 - x0), 0.04 * (y1 - y0));
+            p[0] > x0 + mx && p[0] < x1 - mx && p[1] > y0 + my && p[1] < y1 - my
+        })
+    };
+    let from = if at_start { 0 } else { points.len() / 2 };
+    let pick = |p: &[f64; 2]| (p[0], p[1]);
+    points[from..]
+        .iter()
+        .find(|p| inside(p))
+        .or_else(|| points[..from].iter().rev().find(|p| inside(p)))
+        .map(pick)
+}
+
+/// |L| and |T| in one panel with the crossovers, ∠L in the other with the phase margin.
+fn bode_plots(d: &DesignOutcome) -> Vec<Plot> {
+    let b = &d.predicted.bode.open_loop;
+    let cl = &d.predicted.bode.closed_loop;
+    let m = &d.predicted.margins;
+    let mut mag = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("magnitude (dB)"))
+        .titled("loop gain L = DG and closed loop T")
+        .with_series(Series::line(
+            "|L|",
+            b.omega_rad_s.clone(),
+            b.magnitude_db.clone(),
+        ))
+        .with_series(
+            Series::line("|T|", cl.omega_rad_s.clone(), cl.magnitude_db.clone())
+                .styled(Style::Dashed)
+                .colored(2),
+        )
+        .with_guide(Orientation::Horizontal, 0.0, "0 dB")
+        .sized(470, 280);
+    let mut phase = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("∠L (°)"))
+        .titled("phase of L")
+        .without_legend()
+        .with_series(Series::line("∠L", b.omega_rad_s.clone(), b.phase_deg.clone()).colored(1))
+        .with_guide(Orientation::Horizontal, -180.0, "−180°")
+        .sized(470, 280);
+    if let Some(pm) = m.phase_margin {
+        mag = mag.with_guide(Orientation::Vertical, pm.gain_crossover_rad_s, "ωc");
+        phase = phase.with_guide(
+            Orientation::Vertical,
+            pm.gain_crossover_rad_s,
+            &format!("PM {}°", format::number(pm.phase_margin_deg, 3)),
+        );
+    }
+    if let Some(gm) = m.gain_margin
+        && gm.phase_crossover_rad_s > 0.0
+    {
+        mag = mag.with_guide(
+            Orientation::Vertical,
+            gm.phase_crossover_rad_s,
+            &format!("GM {} dB", format::number(gm.gain_margin_db.abs(), 3)),
+        );
+    }
+    vec![mag, phase]
+}
+
+fn bode_caption(name: &str, d: &DesignOutcome) -> String {
+    let m = &d.predicted.margins;
+    let opt = format::optional;
+    format!(
+        "{name}: Bode diagram of the loop with its margins (|GM| {} dB at {} rad/s, PM {}° at {} rad/s) and the closed loop's magnitude.",
+        opt(m.gain_margin.map(|g| g.gain_margin_db.abs()), 3),
+        opt(m.gain_margin.map(|g| g.phase_crossover_rad_s), 3),
+        opt(m.phase_margin.map(|p| p.phase_margin_deg), 3),
+        opt(m.phase_margin.map(|p| p.gain_crossover_rad_s), 3)
+    )
+}
+
+fn figures_rows(d: &DesignOutcome) -> Vec<Vec<String>> {
+    let opt = format::optional;
+    let p = &d.predicted;
+    let lab = d.lab.as_ref();
+    let m = p.trajectory_run.metrics;
+    vec![
+        vec![
+            "RMS error (counts)".into(),
+            opt(p.rms_error_counts, 4),
+            opt(lab.map(|l| l.metrics.rms_error_counts), 4),
+        ],
+        vec![
+            "max |e| (counts)".into(),
+            opt(m.map(|m| m.max_abs_error_counts), 4),
+            opt(lab.map(|l| l.metrics.max_abs_error_counts), 4),
+        ],
+        vec![
+            "peak |v|, unclipped (V)".into(),
+            opt(p.peak_command_v, 4),
+            opt(lab.map(|l| l.metrics.peak_command_v), 4),
+        ],
+        vec![
+            "saturated (% of samples)".into(),
+            opt(m.map(|m| 100.0 * m.saturated_fraction), 3),
+            opt(lab.map(|l| 100.0 * l.metrics.saturated_fraction), 3),
+        ],
+        vec![
+            "chatter (V)".into(),
+            opt(p.chatter_v, 4),
+            opt(lab.map(|l| l.metrics.chatter_v), 4),
+        ],
+        vec![
+            "|gain margin| (dB)".into(),
+            opt(p.margins.gain_margin.map(|g| g.gain_margin_db.abs()), 4),
+            "—".into(),
+        ],
+        vec![
+            "phase margin (°)".into(),
+            opt(p.margins.phase_margin.map(|g| g.phase_margin_deg), 4),
+            "—".into(),
+        ],
+        vec![
+            "closed loop stable".into(),
+            if p.margins.closed_loop_stable {
+                "yes"
+            } else {
+                "NO"
+            }
+            .into(),
+            "—".into(),
+        ],
+        vec![
+            "beam hit the bumpers".into(),
+            "—".into(),
+            lab.map_or("—".into(), |l| {
+                if l.travel.exceeded {
+                    "YES".into()
+                } else {
+                    "no".into()
+                }
+            }),
+        ],
+    ]
+}
+
+/// Which part of the z-plane a root-locus panel shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RootLocusView {
+    /// The unit disk.
+    Full,
+    /// 0.5 ≤ Re z ≤ 1.1, |Im z| ≤ 0.3: the slow poles.
+    NearOne,
+}
+
+fn root_locus_plot(r: &RunResult, d: &DesignOutcome, view: RootLocusView) -> Plot {
+    let (x, y, title) = match view {
+        RootLocusView::Full => {
+            let (x, y) = super::identification::z_axes();
+            (x, y, format!("{} root locus", d.kind))
+        }
+        RootLocusView::NearOne => (
+            Axis::linear("Re z (dimensionless)").with_range(0.5, 1.1),
+            Axis::linear("Im z (dimensionless)").with_range(-0.3, 0.3),
+            format!("{} root locus near z = 1", d.kind),
+        ),
+    };
+    let mut plot = Plot::new(x, y).titled(&title).square(310);
+    plot = plot.with_series(super::identification::unit_circle());
+    let window = plot.x.range.zip(plot.y.range);
+    for curve in r
+        .z_plane_grid
+        .damping_curves
+        .iter()
+        .chain(&r.z_plane_grid.frequency_curves)
+    {
+        let x: Vec<f64> = curve
+            .points
+            .iter()
+            .map(|p| p[0])
+            .chain(curve.points.iter().rev().map(|p| p[0]))
+            .collect();
+        let y: Vec<f64> = curve
+            .points
+            .iter()
+            .map(|p| p[1])
+            .chain(curve.points.iter().rev().map(|p| -p[1]))
+            .collect();
+        plot = plot.with_series(Series::line("", x, y).styled(Style::Faint).colored(5));
+    }
+    // ωn labelled on the unit disk, ζ near z = 1, every other curve so that they stay apart.
+    let (curves, name, at_start) = match view {
+        RootLocusView::Full => (&r.z_plane_grid.frequency_curves, "ωn", true),
+        RootLocusView::NearOne => (&r.z_plane_grid.damping_curves, "ζ", false),
+    };
+    {
+        for curve in curves.iter().filter(|c| c.value > 0.0).skip(1).step_by(2) {
+            if let Some(at) = label_point(&curve.points, window, at_start) {
+                plot = plot.with_note(at, &format!("{name}={}", format::number(curve.value, 2)));
+            }
+        }
+    }
+    let locus = &d.root_locus;
+    let branches = locus.poles.first().map_or(0, |p| p.len());
+    let step = (locus.gains.len() / 400).max(1);
+    for j in 0..branches {
+        let pts: Vec<_> = locus.poles.iter().step_by(step).map(|row| row[j]).collect();
+        let label = "";
+        plot = plot.with_series(
+            Series::line(
+                label,
+                pts.iter().map(|z| z.re).collect(),
+                pts.iter().map(|z| z.im).collect(),
+            )
+            .colored(0),
+        );
+    }
+    let re = |v: &[num_complex::Complex64]| v.iter().map(|z| z.re).collect::<Vec<_>>();
+    let im = |v: &[num_complex::Complex64]| v.iter().map(|z| z.im).collect::<Vec<_>>();
+    plot.without_legend()
+        .with_series(
+            Series::line(
+                "open-loop poles",
+                re(&locus.open_loop_poles),
+                im(&locus.open_loop_poles),
+            )
+            .styled(Style::Points(Marker::Cross))
+            .colored(7),
+        )
+        .with_series(
+            Series::line(
+                "zeros",
+                re(&locus.open_loop_zeros),
+                im(&locus.open_loop_zeros),
+            )
+            .styled(Style::Points(Marker::Circle))
+            .colored(7),
+        )
+        .with_series(
+            Series::line(
+                "closed-loop poles",
+                re(&d.predicted.closed_loop_poles),
+                im(&d.predicted.closed_loop_poles),
+            )
+            .styled(Style::Points(Marker::Square))
+            .colored(1),
+        )
+}
+
+fn step_plot(d: &DesignOutcome) -> Plot {
+    let s = &d.predicted.step.response;
+    let n = s.time_s.len().min(126);
+    Plot::new(Axis::linear("t (s)"), Axis::linear("y/r (dimensionless)"))
+        .titled(&format!("{} closed-loop step", d.kind))
+        .without_legend()
+        .with_series(Series::line(
+            "step response",
+            s.time_s[..n].to_vec(),
+            s.output[..n].to_vec(),
+        ))
+        .with_guide(Orientation::Horizontal, 1.0, "1")
+        .sized(310, 310)
+}
+
+fn run_plots(r: &RunResult, d: &DesignOutcome) -> Vec<Plot> {
+    let p: &LoopSamples = &d.predicted.trajectory_run.samples;
+    let lab = d.lab.as_ref().map(|l| &l.samples);
+    let lab_name = lab_label(r);
+    let mut tracking = Plot::new(Axis::linear("t (s)"), Axis::linear("position (counts)"))
+        .titled(&format!("{} tracking", d.kind))
+        .with_series(
+            Series::line(
+                "r",
+                r.trajectory.time_s.clone(),
+                r.trajectory.position_counts.clone(),
+            )
+            .styled(Style::Dashed)
+            .colored(7),
+        )
+        .with_series(
+            Series::line("predicted", p.time_s.clone(), p.output_counts.clone()).colored(0),
+        )
+        .sized(310, 240);
+    let mut error = Plot::new(Axis::linear("t (s)"), Axis::linear("e (counts)"))
+        .titled("error")
+        .with_series(Series::line("predicted", p.time_s.clone(), p.error_counts.clone()).colored(0))
+        .sized(310, 240);
+    let limit = r.config.design.command_limit_v;
+    let mut command = Plot::new(Axis::linear("t (s)"), Axis::linear("u (V)"))
+        .titled("command")
+        .with_series(
+            Series::line("predicted", p.time_s.clone(), p.command_v.clone())
+                .styled(Style::Steps)
+                .colored(0),
+        )
+        .with_guide(
+            Orientation::Horizontal,
+            limit,
+            &format!("+{} V", format::number(limit, 3)),
+        )
+        .with_guide(
+            Orientation::Horizontal,
+            -limit,
+            &format!("−{} V", format::number(limit, 3)),
+        )
+        .sized(310, 240);
+    if let Some(l) = lab {
+        tracking = tracking.with_series(
+            Series::line(lab_name, l.time_s.clone(), l.output_counts.clone()).colored(1),
+        );
+        error = error.with_series(
+            Series::line(lab_name, l.time_s.clone(), l.error_counts.clone()).colored(1),
+        );
+        command = command.with_series(
+            Series::line(lab_name, l.time_s.clone(), l.command_v.clone())
+                .styled(Style::Steps)
+                .colored(1),
+        );
+    }
+    vec![tracking, error, command]
+}

@@ -1,0 +1,298 @@
+//! The one-screen summary at the top of the report: the chosen model in words, the submitted
+//! controllers with every missed specification flagged, the files to hand in and what to try
+//! next. Each sentence is made from the figures of the table beside it.
+
+use servolab::design::files::{DesignMethod, MFile};
+use servolab::identify::structure::{Method, Variant};
+use servolab::pipeline::{DataSource, DesignOutcome, LabRig, RunResult};
+
+use super::{lab_label, method_name};
+use crate::format;
+use crate::html::{Block, Section, Table};
+
+/// The line under the title: where the data came from and what the lab figures are.
+pub(super) fn lead(r: &RunResult) -> String {
+    let data = match &r.data_source {
+        DataSource::Rig { sidecar } if sidecar.variation_fraction == 0.0 => {
+            "Data: the identification experiments of the built-in virtual rig (nominal parameters)."
+                .to_string()
+        }
+        DataSource::Rig { sidecar } => format!(
+            "Data: the identification experiments of a virtual rig whose parameters differ from nominal by up to ±{} % (rig number {}).",
+            format::number(100.0 * sidecar.variation_fraction, 3),
+            sidecar.seed
+        ),
+        DataSource::File { path } => format!("Data: {}.", path.display()),
+    };
+    let lab = match r.lab_rig {
+        Some(LabRig::DataRig) => {
+            "Every design is also run on the virtual rig that made the data (friction, quantization, saturation, the beam mode): predicted against measured."
+        }
+        Some(LabRig::Generic) => {
+            "Lab figures come from a GENERIC virtual rig, not from the hardware that produced your data: read them as indicative only."
+        }
+        None => {
+            "The designs were not run on a rig (your own data: servolab does not know your hardware)."
+        }
+    };
+    format!("servolab {}. {data} {lab}", r.version)
+}
+
+/// A specification a design misses, in words, with what to try.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Miss {
+    /// What is missed, with the figure and the limit: "PM 34.4° < 40°".
+    pub what: String,
+    /// What to try.
+    pub advice: String,
+}
+
+/// Every specification `d` misses: stability, peak command, margins and chatter on the chosen
+/// model (the tuners' constraints), and the beam's travel on the rig.
+pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
+    let c = &r.config.design.constraints;
+    let p = &d.predicted;
+    let mut out = Vec::new();
+    let mut miss = |what: String, advice: &str| {
+        out.push(Miss {
+            what,
+            advice: advice.into(),
+        })
+    };
+    if !p.margins.closed_loop_stable {
+        miss(
+            "closed loop unstable".into(),
+            "lower K, or move the zeros so the locus stays inside the unit circle",
+        );
+    }
+    if let Some(peak) = p.peak_command_v
+        && peak > c.max_peak_command_v
+    {
+        miss(
+            format!(
+                "peak |v| {} V > {} V",
+                format::number(peak, 3),
+                format::number(c.max_peak_command_v, 3)
+            ),
+            "lower K or ωn: the command saturates",
+        );
+    }
+    if let Some(gm) = p.margins.gain_margin
+        && gm.gain_margin_db.abs() < c.min_gain_margin_db
+    {
+        miss(
+            format!(
+                "GM {} dB < {} dB",
+                format::number(gm.gain_margin_db.abs(), 3),
+                format::number(c.min_gain_margin_db, 3)
+            ),
+            "lower K, or add phase lead at the phase crossover",
+        );
+    }
+    if let Some(pm) = p.margins.phase_margin
+        && pm.phase_margin_deg < c.min_phase_margin_deg
+    {
+        miss(
+            format!(
+                "PM {}° < {}°",
+                format::number(pm.phase_margin_deg, 3),
+                format::number(c.min_phase_margin_deg, 3)
+            ),
+            if r.designs
+                .iter()
+                .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned)
+            {
+                "raise ζ or lower ωn of the target, or take the tuned design of this form"
+            } else {
+                "raise ζ or lower ωn of the target, or tune this form ([design] tuned_forms)"
+            },
+        );
+    }
+    if let Some(chatter) = p.chatter_v
+        && chatter > c.max_chatter_v
+    {
+        miss(
+            format!(
+                "chatter {} V > {} V",
+                format::number(chatter, 3),
+                format::number(c.max_chatter_v, 3)
+            ),
+            "lower the high-frequency gain (a smaller K or a lead zero nearer z = 1)",
+        );
+    }
+    if let Some(lab) = &d.lab
+        && lab.travel.exceeded
+    {
+        miss(
+            format!("the beam hit the bumpers on the {}", lab_label(r)),
+            "lower the gain: the overshoot is larger than the beam's travel",
+        );
+    }
+    out
+}
+
+/// The chosen model in words: its structure, G(z) and its physical reading.
+fn model_in_words(r: &RunResult) -> String {
+    let id = &r.identification;
+    let row = id.table.iter().find(|t| t.recommended);
+    let structure = row.map_or(String::new(), |t| {
+        format!(
+            ", {} model of order {}{}",
+            match t.method {
+                Method::Arx => "a least-squares ARX",
+                Method::OutputError => "an output-error",
+            },
+            t.order,
+            match t.variant {
+                Variant::Free => "",
+                Variant::IntegratorImposed => " with the integrator imposed at z = 1",
+            }
+        )
+    });
+    let reading = &id.recommended().reading;
+    let physical = match (
+        reading.velocity_gain_counts_per_s_per_v,
+        reading.time_constant_s,
+    ) {
+        (Some(k), Some(tau)) => format!(
+            ", read as K/(s(τs + 1)) with K = {} counts/s/V and τ = {} s",
+            format::number(k, 4),
+            format::number(tau, 4)
+        ),
+        _ => String::new(),
+    };
+    format!(
+        "Chosen model: {}{structure}: G(z) = {}{physical}.",
+        id.recommendation.label, r.model.plant
+    )
+}
+
+fn parameters(d: &DesignOutcome) -> String {
+    d.predicted
+        .controller
+        .parameters()
+        .iter()
+        .map(|(n, v)| format!("{n} = {}", format::number(*v, 5)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The summary section (`id="summary"`), shown before the table of contents.
+pub(super) fn section(r: &RunResult) -> Section {
+    let lab = lab_label(r);
+    let submitted: Vec<&DesignOutcome> = r.designs.iter().filter(|d| d.submitted).collect();
+    let rows = submitted
+        .iter()
+        .map(|d| {
+            let p = &d.predicted;
+            let missed: Vec<String> = misses(r, d).into_iter().map(|m| m.what).collect();
+            vec![
+                format!("{} ({})", d.kind, method_name(d.method)),
+                d.kind.formula().to_string(),
+                parameters(d),
+                format::optional(p.rms_error_counts, 4),
+                format::optional(d.lab.as_ref().map(|l| l.metrics.rms_error_counts), 4),
+                format::optional(p.peak_command_v, 3),
+                format::optional(p.margins.gain_margin.map(|g| g.gain_margin_db.abs()), 3),
+                format::optional(p.margins.phase_margin.map(|g| g.phase_margin_deg), 3),
+                if missed.is_empty() {
+                    "none".into()
+                } else {
+                    format!("✗ {}", missed.join("; "))
+                },
+            ]
+        })
+        .collect();
+    let header = [
+        "controller",
+        "D(z)",
+        "parameters",
+        "predicted RMS (counts)",
+        &format!("{lab} RMS (counts)"),
+        "peak |v| (V)",
+        "GM (dB)",
+        "PM (°)",
+        "missed specifications",
+    ];
+    let c = &r.config.design.constraints;
+    let mut blocks = vec![
+        Block::Paragraph(model_in_words(r)),
+        Block::Table(Table {
+            header: header.iter().map(|h| h.to_string()).collect(),
+            rows,
+            caption: format!(
+                "The submitted controller of each form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}°, chatter ≤ {} V.",
+                format::number(c.max_peak_command_v, 3),
+                format::number(c.min_gain_margin_db, 3),
+                format::number(c.min_phase_margin_deg, 3),
+                format::number(c.max_chatter_v, 3)
+            ),
+        }),
+        Block::Paragraph(hand_in(r, &submitted)),
+    ];
+    blocks.push(Block::Paragraph("Next steps:".into()));
+    blocks.push(Block::List(next_steps(r, &submitted)));
+    Section::new("summary", "Results", blocks)
+}
+
+fn hand_in(r: &RunResult, submitted: &[&DesignOutcome]) -> String {
+    let files: Vec<String> = submitted
+        .iter()
+        .filter_map(|d| MFile::file_name(&r.config.initials, d.kind).ok())
+        .map(|name| format!("controllers/{name}"))
+        .collect();
+    if files.is_empty() {
+        return "No controller file was written: no design could be made.".into();
+    }
+    format!(
+        "Files to hand in: {} (each holds its predicted RMS); every figure of this report is also in figures/ as SVG with its data as CSV.",
+        files.join(", ")
+    )
+}
+
+/// One item per missed specification, then the designs that could not be made; when nothing is
+/// missed, the best design on the rig (or predicted).
+fn next_steps(r: &RunResult, submitted: &[&DesignOutcome]) -> Vec<String> {
+    let mut items: Vec<String> = submitted
+        .iter()
+        .flat_map(|d| {
+            misses(r, d).into_iter().map(move |m| {
+                format!(
+                    "Next for {} ({}): {} — {}.",
+                    d.kind,
+                    method_name(d.method),
+                    m.what,
+                    m.advice
+                )
+            })
+        })
+        .collect();
+    for f in &r.failures {
+        items.push(format!(
+            "No {} design by {}: {}",
+            f.kind,
+            method_name(f.method),
+            f.reason
+        ));
+    }
+    if items.is_empty() {
+        let rms = |d: &DesignOutcome| {
+            d.lab
+                .as_ref()
+                .map(|l| l.metrics.rms_error_counts)
+                .or(d.predicted.rms_error_counts)
+        };
+        if let Some((d, best)) = submitted
+            .iter()
+            .filter_map(|d| Some((*d, rms(d)?)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        {
+            items.push(format!(
+                "Every submitted design meets every specification; the lowest RMS is {}'s, {} counts.",
+                d.kind,
+                format::number(best, 4)
+            ));
+        }
+    }
+    items
+}

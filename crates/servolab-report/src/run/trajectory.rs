@@ -1,0 +1,144 @@
+//! The reference trajectory, its Fourier content (the brief's Figure 4) and the simulated loop
+//! (Figure 5).
+
+use servolab::pipeline::{LabRig, RunResult};
+
+use super::Figures;
+use crate::diagram::{LoopDiagram, render_loop_diagram};
+use crate::error::Result;
+use crate::format;
+use crate::html::{Block, Section};
+use crate::plot::{Axis, Marker, Orientation, Plot, Series, Style};
+
+/// The reference, its spectrum with the suggested ωn, and the loop it is tracked in.
+pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
+    let tr = &r.trajectory;
+    let b = &r.bandwidth;
+    let position = Plot::new(Axis::linear("t (s)"), Axis::linear("r (counts)"))
+        .titled("Position")
+        .with_series(Series::line(
+            "position r",
+            tr.time_s.clone(),
+            tr.position_counts.clone(),
+        ))
+        .sized(470, 240);
+    let velocity = Plot::new(Axis::linear("t (s)"), Axis::linear("ṙ (counts/s)"))
+        .titled("Velocity")
+        .with_series(
+            Series::line(
+                "velocity ṙ",
+                tr.time_s.clone(),
+                tr.velocity_counts_per_s.clone(),
+            )
+            .colored(1),
+        )
+        .sized(470, 240);
+    let hz = |w: f64| w / std::f64::consts::TAU;
+    let (lo, hi) = (b.suggested_range_rad_s[0], b.suggested_range_rad_s[1]);
+    let text = format!(
+        "{} samples over {} s, peak velocity {} counts/s. The suggested natural frequency range covers the trajectory's harmonic content from {} % to {} % of its cumulative magnitude: {}–{} rad/s ({}–{} Hz). Pole-placement target: ζ = {}, ωn = {} rad/s.",
+        tr.len(),
+        format::number(tr.time_s.last().copied().unwrap_or(0.0), 3),
+        format::number(tr.peak_velocity_counts_per_s(), 4),
+        format::number(100.0 * b.fractions.low, 3),
+        format::number(100.0 * b.fractions.high, 3),
+        format::number(lo, 4),
+        format::number(hi, 4),
+        format::number(hz(lo), 3),
+        format::number(hz(hi), 3),
+        format::number(r.target.damping_ratio, 3),
+        format::number(r.target.natural_frequency_rad_s, 4)
+    );
+    let mut blocks = vec![
+        Block::Paragraph(text),
+        figures.plot(
+            "reference",
+            2,
+            &[position, velocity],
+            "The reference: three cubic moves with zero end velocities and a hold (the brief's Figure 4a).",
+        )?,
+        figures.plot(
+            "reference spectrum",
+            1,
+            &[spectrum(r)],
+            &format!(
+                "Fourier magnitude of the reference on log axes (values more than {} decades below the largest are not drawn) with the suggested ωn range and the target ωn (the brief's Figure 4b).",
+                crate::plot::DEFAULT_LOG_DECADES
+            ),
+        )?,
+    ];
+    blocks.extend(loop_blocks(r, figures));
+    Ok(Section::new(
+        "trajectory",
+        "Reference trajectory and the simulated loop",
+        blocks,
+    ))
+}
+
+/// The spectrum with the suggested range and the target as vertical lines. The three lines are
+/// labelled at the top, one below the other where they are close.
+fn spectrum(r: &RunResult) -> Plot {
+    let b = &r.bandwidth;
+    let hz = |w: f64| w / std::f64::consts::TAU;
+    let (lo, hi) = (b.suggested_range_rad_s[0], b.suggested_range_rad_s[1]);
+    let x: Vec<f64> = b.frequency_hz.iter().skip(1).copied().collect();
+    let y: Vec<f64> = b.magnitude_counts_s.iter().skip(1).copied().collect();
+    let target = r.target.natural_frequency_rad_s;
+    let mut plot = Plot::new(Axis::log("f (Hz)"), Axis::log("|R(f)| (counts·s)"))
+        .titled("Fourier magnitude of the position")
+        .with_series(Series::line("|R(f)|", x, y).styled(Style::Points(Marker::Dot)))
+        .with_guide(
+            Orientation::Vertical,
+            hz(lo),
+            &format!("low {} rad/s", format::number(lo, 3)),
+        )
+        .sized(940, 320);
+    if (hi / lo - 1.0).abs() > 1e-6 {
+        plot = plot.with_guide(
+            Orientation::Vertical,
+            hz(hi),
+            &format!("high {} rad/s", format::number(hi, 3)),
+        );
+    }
+    if (target / lo - 1.0).abs() > 1e-6 {
+        plot = plot.with_guide(
+            Orientation::Vertical,
+            hz(target),
+            &format!("target ωn {} rad/s", format::number(target, 3)),
+        );
+    } else {
+        plot.guides[0].label = format!("suggested = target ωn {} rad/s", format::number(lo, 3));
+    }
+    plot
+}
+
+fn loop_blocks(r: &RunResult, figures: &mut Figures) -> Vec<Block> {
+    let diagram = render_loop_diagram(&LoopDiagram {
+        controller: "D(z)".into(),
+        plant: "G(z)".into(),
+        limit_v: r.config.design.command_limit_v,
+        sample_time_s: r.data.sample_time_s(),
+    });
+    let lab = match r.lab_rig {
+        Some(LabRig::DataRig) => {
+            " The lab run uses the virtual rig that made the data (stick-slip friction, D/A and encoder quantization, amplifier limits, the beam mode)."
+        }
+        Some(LabRig::Generic) => {
+            " The lab run uses a generic virtual rig, not the hardware of your data (stick-slip friction, D/A and encoder quantization, amplifier limits, a beam mode)."
+        }
+        None => " No lab run: the designs were not run on a rig.",
+    };
+    vec![
+        Block::Heading("The simulated loop".into()),
+        Block::Paragraph(format!(
+            "Per sample: y(k) is read, e(k) = r(k) − y(k), D(z) computes v(k) on its own unclipped history, u(k) = clip(v(k), ±{} V) drives the plant through a zero-order hold. The prediction uses the chosen model G(z).{lab} RMS error = sqrt(Σe²/N) over the N = {} samples.",
+            format::number(r.config.design.command_limit_v, 3),
+            r.trajectory.len()
+        )),
+        figures.drawing(
+            "loop diagram",
+            diagram,
+            "Block diagram of the loop (the brief's Figure 5).",
+        ),
+    ]
+}
