@@ -349,6 +349,25 @@ where
         (SeriesLabelPosition::UpperMiddle, (xm, y0)),
         (SeriesLabelPosition::LowerMiddle, (xm, y1 - h)),
     ];
+    let pixels = obstacles(plot, fl, chart);
+    let covered = |(cx, cy): (i32, i32)| {
+        pixels
+            .iter()
+            .filter(|&&(px, py)| px >= cx && px <= cx + w && py >= cy && py <= cy + h)
+            .count()
+    };
+    candidates
+        .into_iter()
+        .min_by_key(|&(_, at)| covered(at))
+        .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
+}
+
+/// The pixels a legend should not cover: the data, the guide lines and the guides' labels.
+fn obstacles<X, Y>(plot: &Plot, fl: (f64, f64), chart: &Chart<'_, '_, X, Y>) -> Vec<(i32, i32)>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
     let (xr, yr) = (chart.x_range(), chart.y_range());
     let (xr, yr) = (&xr, &yr);
     // Guide lines and their labels count as data: ten points along each line.
@@ -387,16 +406,7 @@ where
         let length = (6.5 * g.label.chars().count() as f64) as i32;
         pixels.extend((0..=length / 6).map(|i| (px + dx + 6 * i, py + dy)));
     }
-    let covered = |(cx, cy): (i32, i32)| {
-        pixels
-            .iter()
-            .filter(|&&(px, py)| px >= cx && px <= cx + w && py >= cy && py <= cy + h)
-            .count()
-    };
-    candidates
-        .into_iter()
-        .min_by_key(|&(_, at)| covered(at))
-        .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
+    pixels
 }
 
 fn draw_series<X, Y>(

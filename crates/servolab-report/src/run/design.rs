@@ -41,40 +41,8 @@ fn design_block(
     let p = &d.predicted;
     let name = format!("{} ({})", d.kind, method_name(d.method));
     let missed = misses(r, d);
-    let mut params = p
-        .controller
-        .parameters()
-        .iter()
-        .map(|(n, v)| format!("{n} = {}", format::number(*v, 6)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    if let Some(g) = p.parallel_gains {
-        params.push_str(&format!(
-            "; as PID gains (backward-Euler reading s ≈ (z − 1)/(T z)): Kp = {} V/count, Ki = {} V/(count·s), Kd = {} V·s/count",
-            format::number(g.kp, 4),
-            format::number(g.ki_per_s, 4),
-            format::number(g.kd_s, 4)
-        ));
-    }
-    let summary = format!(
-        "{name}: predicted RMS {} counts, {} RMS {} counts{}{}",
-        format::optional(p.rms_error_counts, 4),
-        lab_label(r),
-        format::optional(d.lab.as_ref().map(|l| l.metrics.rms_error_counts), 4),
-        if d.submitted { "; submitted" } else { "" },
-        if missed.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; ✗ {}",
-                missed
-                    .iter()
-                    .map(|m| m.what.as_str())
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            )
-        }
-    );
+    let params = parameter_text(p);
+    let summary = summary_line(r, d, &name, &missed);
     let mut rows = figures_rows(d);
     for m in &missed {
         rows.push(vec![
@@ -133,6 +101,55 @@ fn design_block(
     })
 }
 
+/// The parameters in words, with the PID gains where the form has them.
+fn parameter_text(p: &servolab::design::evaluate::DesignEvaluation) -> String {
+    let mut params = p
+        .controller
+        .parameters()
+        .iter()
+        .map(|(n, v)| format!("{n} = {}", format::number(*v, 6)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if let Some(g) = p.parallel_gains {
+        params.push_str(&format!(
+            "; as PID gains (backward-Euler reading s ≈ (z − 1)/(T z)): Kp = {} V/count, Ki = {} V/(count·s), Kd = {} V·s/count",
+            format::number(g.kp, 4),
+            format::number(g.ki_per_s, 4),
+            format::number(g.kd_s, 4)
+        ));
+    }
+    params
+}
+
+/// The line a closed design shows: its RMS predicted and on the rig, and what it misses.
+fn summary_line(
+    r: &RunResult,
+    d: &DesignOutcome,
+    name: &str,
+    missed: &[super::summary::Miss],
+) -> String {
+    let p = &d.predicted;
+    format!(
+        "{name}: predicted RMS {} counts, {} RMS {} counts{}{}",
+        format::optional(p.rms_error_counts, 4),
+        lab_label(r),
+        format::optional(d.lab.as_ref().map(|l| l.metrics.rms_error_counts), 4),
+        if d.submitted { "; submitted" } else { "" },
+        if missed.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; ✗ {}",
+                missed
+                    .iter()
+                    .map(|m| m.what.as_str())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        }
+    )
+}
+
 /// Where to write a grid curve's label: from the curve's start (constant-ωn curves, at ζ = 0) or
 /// from its middle (constant-ζ spirals), the first point inside the view.
 fn label_point(
@@ -153,6 +170,44 @@ fn label_point(
         .find(|p| inside(p))
         .or_else(|| points[..from].iter().rev().find(|p| inside(p)))
         .map(pick)
+}
+
+/// The ζ/ωn grid, mirrored to the lower half, with every other curve labelled (ωn on the unit
+/// disk, ζ near z = 1, so that the labels stay apart).
+fn with_grid(mut plot: Plot, r: &RunResult, view: RootLocusView) -> Plot {
+    let window = plot.x.range.zip(plot.y.range);
+    for curve in r
+        .z_plane_grid
+        .damping_curves
+        .iter()
+        .chain(&r.z_plane_grid.frequency_curves)
+    {
+        let x: Vec<f64> = curve
+            .points
+            .iter()
+            .map(|p| p[0])
+            .chain(curve.points.iter().rev().map(|p| p[0]))
+            .collect();
+        let y: Vec<f64> = curve
+            .points
+            .iter()
+            .map(|p| p[1])
+            .chain(curve.points.iter().rev().map(|p| -p[1]))
+            .collect();
+        plot = plot.with_series(Series::line("", x, y).styled(Style::Faint).colored(5));
+    }
+    let (curves, name, at_start) = match view {
+        RootLocusView::Full => (&r.z_plane_grid.frequency_curves, "ωn", true),
+        RootLocusView::NearOne => (&r.z_plane_grid.damping_curves, "ζ", false),
+    };
+    {
+        for curve in curves.iter().filter(|c| c.value > 0.0).skip(1).step_by(2) {
+            if let Some(at) = label_point(&curve.points, window, at_start) {
+                plot = plot.with_note(at, &format!("{name}={}", format::number(curve.value, 2)));
+            }
+        }
+    }
+    plot
 }
 
 /// |L| and |T| in one panel with the crossovers, ∠L in the other with the phase margin.
@@ -300,39 +355,7 @@ fn root_locus_plot(r: &RunResult, d: &DesignOutcome, view: RootLocusView) -> Plo
     };
     let mut plot = Plot::new(x, y).titled(&title).square(310);
     plot = plot.with_series(super::identification::unit_circle());
-    let window = plot.x.range.zip(plot.y.range);
-    for curve in r
-        .z_plane_grid
-        .damping_curves
-        .iter()
-        .chain(&r.z_plane_grid.frequency_curves)
-    {
-        let x: Vec<f64> = curve
-            .points
-            .iter()
-            .map(|p| p[0])
-            .chain(curve.points.iter().rev().map(|p| p[0]))
-            .collect();
-        let y: Vec<f64> = curve
-            .points
-            .iter()
-            .map(|p| p[1])
-            .chain(curve.points.iter().rev().map(|p| -p[1]))
-            .collect();
-        plot = plot.with_series(Series::line("", x, y).styled(Style::Faint).colored(5));
-    }
-    // ωn labelled on the unit disk, ζ near z = 1, every other curve so that they stay apart.
-    let (curves, name, at_start) = match view {
-        RootLocusView::Full => (&r.z_plane_grid.frequency_curves, "ωn", true),
-        RootLocusView::NearOne => (&r.z_plane_grid.damping_curves, "ζ", false),
-    };
-    {
-        for curve in curves.iter().filter(|c| c.value > 0.0).skip(1).step_by(2) {
-            if let Some(at) = label_point(&curve.points, window, at_start) {
-                plot = plot.with_note(at, &format!("{name}={}", format::number(curve.value, 2)));
-            }
-        }
-    }
+    plot = with_grid(plot, r, view);
     let locus = &d.root_locus;
     let branches = locus.poles.first().map_or(0, |p| p.len());
     let step = (locus.gains.len() / 400).max(1);

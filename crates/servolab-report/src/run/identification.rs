@@ -2,9 +2,9 @@
 //! the chosen model and the model itself.
 
 use servolab::design::tune::Robustness;
-use servolab::identify::IdentifiedModel;
 use servolab::identify::structure::{Method, Variant};
-use servolab::identify::validate::Role;
+use servolab::identify::validate::{ExperimentValidation, ModelTraces, ResidualAnalysis, Role};
+use servolab::identify::{Identification, IdentifiedModel, MeasuredTraces};
 use servolab::pipeline::RunResult;
 
 use super::Figures;
@@ -51,8 +51,8 @@ pub(super) fn data_section(r: &RunResult, figures: &mut Figures) -> Result<Secti
 }
 
 /// The order table, the score by order and the chosen model's poles and zeros.
-pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
-    let id = &r.identification;
+/// The order table: every model's criteria and fits.
+fn order_table(id: &Identification) -> Table {
     let header = [
         "model",
         "n",
@@ -89,21 +89,15 @@ pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<
             ]
         })
         .collect();
-    let mut blocks = vec![
-        Block::Paragraph(format!(
-            "Estimation on {}; validation on {}. Rule: {} (tolerance {} points). {}",
-            id.estimation,
-            id.validation_experiments.join(", "),
-            id.rule,
-            format::number(id.tolerance_pct, 3),
-            id.recommendation.explanation
-        )),
-        Block::Table(Table {
-            header: header.iter().map(|h| h.to_string()).collect(),
-            rows,
-            caption: "Every model (← the chosen one): loss and FPE on the estimation data (counts²), fits in % as MATLAB's compare (NRMSE); the velocity fit of the differentiated comparison on the validation data is the score.".into(),
-        }),
-    ];
+    Table {
+        header: header.iter().map(|h| h.to_string()).collect(),
+        rows,
+        caption: "Every model (← the chosen one): loss and FPE on the estimation data (counts²), fits in % as MATLAB's compare (NRMSE); the velocity fit of the differentiated comparison on the validation data is the score.".into(),
+    }
+}
+
+/// The rule's score against the order, one line per structure.
+fn fit_by_order_plot(id: &Identification) -> Plot {
     // Fits far below zero (models that drift) would squash the interesting range.
     let lowest = id
         .table
@@ -152,6 +146,23 @@ pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<
             Style::Dashed
         }));
     }
+    plot
+}
+
+pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
+    let id = &r.identification;
+    let mut blocks = vec![
+        Block::Paragraph(format!(
+            "Estimation on {}; validation on {}. Rule: {} (tolerance {} points). {}",
+            id.estimation,
+            id.validation_experiments.join(", "),
+            id.rule,
+            format::number(id.tolerance_pct, 3),
+            id.recommendation.explanation
+        )),
+        Block::Table(order_table(id)),
+    ];
+    let plot = fit_by_order_plot(id);
     let chosen = id.recommended();
     let outside: Vec<String> = chosen
         .zeros_z
@@ -230,55 +241,7 @@ pub(super) fn validation_section(r: &RunResult, figures: &mut Figures) -> Result
             continue;
         };
         let Some(traces) = &v.traces else { continue };
-        let n = traces.simulated_counts.len().min(measured.time_s.len());
-        let t = measured.time_s[v.first_sample..v.first_sample + n].to_vec();
-        let position = Plot::new(Axis::linear("t (s)"), Axis::linear("y (counts)"))
-            .titled(&format!("{}: position, simulated", v.experiment))
-            .with_series(
-                Series::line(
-                    "measured",
-                    t.clone(),
-                    measured.output_counts[v.first_sample..v.first_sample + n].to_vec(),
-                )
-                .colored(7),
-            )
-            .with_series(
-                Series::line(
-                    &format!("{} simulated", m.label),
-                    t,
-                    traces.simulated_counts[..n].to_vec(),
-                )
-                .styled(Style::Dashed)
-                .colored(1),
-            )
-            .sized(470, 230);
-        let nv = traces.velocity_counts_per_s.len().min(
-            measured
-                .velocity_time_s
-                .len()
-                .saturating_sub(v.first_sample),
-        );
-        let tv = measured.velocity_time_s[v.first_sample..v.first_sample + nv].to_vec();
-        let velocity = Plot::new(Axis::linear("t (s)"), Axis::linear("velocity (counts/s)"))
-            .titled(&format!("{}: differentiated comparison", v.experiment))
-            .with_series(
-                Series::line(
-                    "measured Δy/T",
-                    tv.clone(),
-                    measured.velocity_counts_per_s[v.first_sample..v.first_sample + nv].to_vec(),
-                )
-                .colored(7),
-            )
-            .with_series(
-                Series::line(
-                    &format!("{} velocity", m.label),
-                    tv,
-                    traces.velocity_counts_per_s[..nv].to_vec(),
-                )
-                .styled(Style::Dashed)
-                .colored(1),
-            )
-            .sized(470, 230);
+        let [position, velocity] = trace_plots(&m.label, v, measured, traces);
         let caption = format!(
             "Experiment '{}' ({} data): simulation fit {} %, velocity fit {} %{}",
             v.experiment,
@@ -298,49 +261,7 @@ pub(super) fn validation_section(r: &RunResult, figures: &mut Figures) -> Result
         let mut panels = vec![position, velocity];
         let mut caption = caption;
         if let Some(res) = &v.residuals {
-            let lags: Vec<f64> = (0..res.autocorrelation.len()).map(|k| k as f64).collect();
-            let auto = Plot::new(
-                Axis::linear("lag (samples)"),
-                Axis::linear("autocorrelation (dimensionless)"),
-            )
-            .titled(&format!("{}: whiteness", v.experiment))
-            .with_series(
-                Series::line("r_ee", lags, res.autocorrelation.clone())
-                    .styled(Style::Points(Marker::Dot)),
-            )
-            .with_guide(Orientation::Horizontal, res.autocorrelation_bound, "+99 %")
-            .with_guide(Orientation::Horizontal, -res.autocorrelation_bound, "−99 %")
-            .sized(470, 230);
-            let cross = Plot::new(
-                Axis::linear("lag (samples)"),
-                Axis::linear("correlation with u (dimensionless)"),
-            )
-            .titled(&format!("{}: independence of the input", v.experiment))
-            .with_series(
-                Series::line(
-                    "r_eu",
-                    res.cross_correlation_lags
-                        .iter()
-                        .map(|&k| k as f64)
-                        .collect(),
-                    res.cross_correlation.clone(),
-                )
-                .styled(Style::Points(Marker::Dot))
-                .colored(2),
-            )
-            .with_guide(
-                Orientation::Horizontal,
-                res.cross_correlation_bound,
-                "+99 %",
-            )
-            .with_guide(
-                Orientation::Horizontal,
-                -res.cross_correlation_bound,
-                "−99 %",
-            )
-            .sized(470, 230);
-            panels.push(auto);
-            panels.push(cross);
+            panels.extend(residual_plots(&v.experiment, res));
             caption.push_str(&format!(
                 "; residuals white: {} ({} lags outside the 99 % bounds), independent of the input: {} ({} lags outside)",
                 if res.white { "yes" } else { "no" },
@@ -362,6 +283,111 @@ pub(super) fn validation_section(r: &RunResult, figures: &mut Figures) -> Result
         "Validation of the chosen model",
         blocks,
     ))
+}
+
+/// The residual tests of one experiment: autocorrelation and cross-correlation with the input,
+/// each with its 99 % bounds.
+fn residual_plots(experiment: &str, res: &ResidualAnalysis) -> [Plot; 2] {
+    let lags: Vec<f64> = (0..res.autocorrelation.len()).map(|k| k as f64).collect();
+    let auto = Plot::new(
+        Axis::linear("lag (samples)"),
+        Axis::linear("autocorrelation (dimensionless)"),
+    )
+    .titled(&format!("{}: whiteness", experiment))
+    .with_series(
+        Series::line("r_ee", lags, res.autocorrelation.clone()).styled(Style::Points(Marker::Dot)),
+    )
+    .with_guide(Orientation::Horizontal, res.autocorrelation_bound, "+99 %")
+    .with_guide(Orientation::Horizontal, -res.autocorrelation_bound, "−99 %")
+    .sized(470, 230);
+    let cross = Plot::new(
+        Axis::linear("lag (samples)"),
+        Axis::linear("correlation with u (dimensionless)"),
+    )
+    .titled(&format!("{}: independence of the input", experiment))
+    .with_series(
+        Series::line(
+            "r_eu",
+            res.cross_correlation_lags
+                .iter()
+                .map(|&k| k as f64)
+                .collect(),
+            res.cross_correlation.clone(),
+        )
+        .styled(Style::Points(Marker::Dot))
+        .colored(2),
+    )
+    .with_guide(
+        Orientation::Horizontal,
+        res.cross_correlation_bound,
+        "+99 %",
+    )
+    .with_guide(
+        Orientation::Horizontal,
+        -res.cross_correlation_bound,
+        "−99 %",
+    )
+    .sized(470, 230);
+    [auto, cross]
+}
+
+/// The free-run simulation and the differentiated comparison against one experiment.
+fn trace_plots(
+    label: &str,
+    v: &ExperimentValidation,
+    measured: &MeasuredTraces,
+    traces: &ModelTraces,
+) -> [Plot; 2] {
+    let n = traces.simulated_counts.len().min(measured.time_s.len());
+    let t = measured.time_s[v.first_sample..v.first_sample + n].to_vec();
+    let position = Plot::new(Axis::linear("t (s)"), Axis::linear("y (counts)"))
+        .titled(&format!("{}: position, simulated", v.experiment))
+        .with_series(
+            Series::line(
+                "measured",
+                t.clone(),
+                measured.output_counts[v.first_sample..v.first_sample + n].to_vec(),
+            )
+            .colored(7),
+        )
+        .with_series(
+            Series::line(
+                &format!("{} simulated", label),
+                t,
+                traces.simulated_counts[..n].to_vec(),
+            )
+            .styled(Style::Dashed)
+            .colored(1),
+        )
+        .sized(470, 230);
+    let nv = traces.velocity_counts_per_s.len().min(
+        measured
+            .velocity_time_s
+            .len()
+            .saturating_sub(v.first_sample),
+    );
+    let tv = measured.velocity_time_s[v.first_sample..v.first_sample + nv].to_vec();
+    let velocity = Plot::new(Axis::linear("t (s)"), Axis::linear("velocity (counts/s)"))
+        .titled(&format!("{}: differentiated comparison", v.experiment))
+        .with_series(
+            Series::line(
+                "measured Δy/T",
+                tv.clone(),
+                measured.velocity_counts_per_s[v.first_sample..v.first_sample + nv].to_vec(),
+            )
+            .colored(7),
+        )
+        .with_series(
+            Series::line(
+                &format!("{} velocity", label),
+                tv,
+                traces.velocity_counts_per_s[..nv].to_vec(),
+            )
+            .styled(Style::Dashed)
+            .colored(1),
+        )
+        .sized(470, 230);
+    [position, velocity]
 }
 
 /// The chosen model: G(z), poles and zeros, its physical reading, the tuners' model set.
