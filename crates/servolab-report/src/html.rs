@@ -291,7 +291,8 @@ table { border-collapse: collapse; margin: 0 auto; font-size: 0.88rem; }
 th, td { border: 1px solid #ccc; padding: 0.2rem 0.5rem; text-align: right; }
 th { background: #f2f2f2; }
 td:first-child, th:first-child { text-align: left; }
-section#summary td:nth-child(2), section#summary td:nth-child(3) { text-align: left; }
+section#summary td:nth-child(2), section#summary td:nth-child(3), section#summary td:last-child,
+section#summary th { text-align: left; }
 pre { background: #f6f6f6; padding: 0.6rem; overflow-x: auto; font-size: 0.85rem; }
 details { border: 1px solid #ddd; border-radius: 4px; padding: 0.3rem 0.8rem; margin: 0.5rem 0; }
 details > summary { cursor: pointer; font-weight: 600; }
