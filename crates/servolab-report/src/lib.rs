@@ -6,7 +6,7 @@
 //!
 //! - [`plot`]: declarative plots (axes with units, series, guides) → SVG text, and their data
 //!   as CSV;
-//! - [`format`]: the one number format of tables, captions and axes;
+//! - [`format`](mod@format): the one number format of tables, captions and axes;
 //! - [`html`]: the page model (sections, tables, figures, collapsible parts) → HTML text;
 //! - [`diagram`]: the block diagram of the brief's loop as SVG;
 //! - [`run`]: the report of `servolab run` ([`render_run`]).
@@ -21,4 +21,4 @@ pub mod plot;
 pub mod run;
 
 pub use error::{ReportError, Result};
-pub use run::render_run;
+pub use run::{RunReport, render_run};

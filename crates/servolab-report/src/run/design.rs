@@ -91,7 +91,10 @@ fn design_block(
             &format!("{kind} {} trajectory", method_name(d.method)),
             3,
             &run_plots(r, d),
-            &format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_label(r)),
+            &match r.lab_rig {
+                Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_label(r)),
+                None => format!("{name} on the trajectory: tracking, error and command, predicted (not run on a rig)."),
+            },
         )?,
     ];
     Ok(Block::Details {
@@ -129,11 +132,16 @@ fn summary_line(
     missed: &[super::summary::Miss],
 ) -> String {
     let p = &d.predicted;
+    let lab = d.lab.as_ref().map_or(String::new(), |l| {
+        format!(
+            ", {} RMS {} counts",
+            lab_label(r),
+            format::number(l.metrics.rms_error_counts, 4)
+        )
+    });
     format!(
-        "{name}: predicted RMS {} counts, {} RMS {} counts{}{}",
+        "{name}: predicted RMS {} counts{lab}{}{}",
         format::optional(p.rms_error_counts, 4),
-        lab_label(r),
-        format::optional(d.lab.as_ref().map(|l| l.metrics.rms_error_counts), 4),
         if d.submitted { "; submitted" } else { "" },
         if missed.is_empty() {
             String::new()

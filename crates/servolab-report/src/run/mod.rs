@@ -4,11 +4,11 @@
 //! [`render_run`] turns a [`RunResult`] into the HTML page and the figure files; it draws and
 //! formats, it recomputes nothing (every number and every curve is a field of the result; a
 //! missed specification is a comparison of a figure with its limit). The page: the summary
-//! ([`summary`]: the chosen model in words, the submitted controllers and their missed
+//! (`summary`: the chosen model in words, the submitted controllers and their missed
 //! specifications, the files to hand in, what to try next), the table of contents, the
-//! identification ([`identification`]: data, order selection, validation, the chosen model),
-//! the reference and the loop ([`trajectory`]), one collapsible part per design ([`design`]), and
-//! every design compared with the RMS-against-peak trade-off ([`compare`]).
+//! identification (`identification`: data, order selection, validation, the chosen model),
+//! the reference and the loop (`trajectory`), one collapsible part per design (`design`), and
+//! every design compared with the RMS-against-peak trade-off (`compare`).
 //!
 //! Every figure is numbered in its caption and also written as `figures/NN-name.svg` with its data
 //! as `figures/NN-name.csv`, so it can be put in a written report.
@@ -162,7 +162,7 @@ pub(crate) fn lab_label(r: &RunResult) -> &'static str {
     match r.lab_rig {
         Some(LabRig::DataRig) => "rig",
         Some(LabRig::Generic) => "generic rig",
-        None => "no rig",
+        None => "rig (not run)",
     }
 }
 
