@@ -363,6 +363,19 @@ pub enum InputTermsChoice {
     OrderMinusOne,
 }
 
+/// The friction term of `servolab identify`'s models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FrictionArg {
+    /// What the data need.
+    Auto,
+    /// A constant term (one-way rotation).
+    Offset,
+    /// c·sgn(velocity), rest within 1 count per sample.
+    Coulomb,
+    /// No friction term.
+    None,
+}
+
 /// Arguments of `servolab identify`.
 #[derive(Debug, Args)]
 #[command(after_long_help = IDENTIFY_HELP)]
@@ -394,6 +407,10 @@ pub struct IdentifyArgs {
     /// Skip the output-error refinement (ARX only).
     #[arg(long)]
     pub no_oe: bool,
+    /// The friction term every model carries: auto (what the data need: offset when the beam
+    /// turns one way, coulomb when the velocity reverses), offset, coulomb or none.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub friction: FrictionArg,
     /// The rule's tolerance: how many fit points below the best a candidate may be.
     #[arg(long, default_value_t = 2.0)]
     pub tolerance_pct: f64,
@@ -419,11 +436,14 @@ The recommendation rule: each model's score is its mean velocity fit % in the di
 comparison on the validation experiments (those not used for estimation). Among the models
 whose poles and zeros make physical sense (a real pole within 0.01 of z = 1, every other pole
 inside the unit circle, no real pole below -0.1, no pole-zero pair closer than 0.02, a finite
-non-zero velocity gain) and whose score is within --tolerance-pct of the best score among
+non-zero velocity gain, no spurious real zero above 1, the step's velocity) and whose score is within --tolerance-pct of the best score among
 them, the lowest order wins; among equal orders, the highest score. --choose overrides it.
 
 Labels: arx<n> free ARX, arx<n>i integrator imposed, oe<n>/oe<n>i their output-error
-refinements (b<m> is appended for m input terms other than n, k<d> for a delay other than 1).
+refinements (b<m> is appended for m input terms other than n, k<d> for a delay other than 1,
+o for an offset term and c for a Coulomb term: oe2io). A real zero above z = 1 disqualifies a
+model unless it is above 1 at 99 % confidence, and a model whose final step velocity is more
+than 5 % off the measured one is not sensible.
 
 The model file written with -o is JSON (format \"servolab-model\", version 1) and is accepted
 by `servolab simulate --model FILE` and wherever a command takes --model.

@@ -47,6 +47,12 @@ pub const MODEL_VERSION: u32 = 1;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSource {
+    /// The identification table's label, e.g. `oe2io`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// The structure in words (order, integrator, input terms, friction term).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<String>,
     /// How it was obtained, e.g. `arx`, `oe`, `nominal`.
     pub method: String,
     /// Model order (denominator degree).

@@ -7,13 +7,13 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::data::ExperimentSet;
 use servolab::identify::{
-    DataSelection, Identification, IdentifiedModel, IdentifyOptions, ImposedInputTerms, Method,
-    OrderRange, OutputErrorRefinement, Role, SampleRange, SelectionRule, TableRow, Traces,
-    Variants, format_complex, identify,
+    DataSelection, FrictionChoice, Identification, IdentifiedModel, IdentifyOptions,
+    ImposedInputTerms, Method, OrderRange, OutputErrorRefinement, Role, SampleRange, SelectionRule,
+    TableRow, Traces, Variants, format_complex, identify,
 };
 use servolab::output::Overwrite;
 
-use crate::args::{IdentifyArgs, InputTermsChoice, TracesChoice};
+use crate::args::{FrictionArg, IdentifyArgs, InputTermsChoice, TracesChoice};
 
 pub fn run(args: &IdentifyArgs) -> Result<()> {
     check_output(args)?;
@@ -132,6 +132,12 @@ fn options(args: &IdentifyArgs) -> Result<IdentifyOptions> {
             (true, TracesChoice::All) => Traces::All,
             (true, TracesChoice::Recommended) => Traces::Recommended,
         },
+        friction: match args.friction {
+            FrictionArg::Auto => FrictionChoice::Auto,
+            FrictionArg::Offset => FrictionChoice::Offset,
+            FrictionArg::Coulomb => FrictionChoice::Coulomb,
+            FrictionArg::None => FrictionChoice::None,
+        },
         ..IdentifyOptions::default()
     })
 }
@@ -203,6 +209,7 @@ fn print_text(
         m.label, id.recommendation.explanation
     )?;
     print_model(out, m)?;
+    print_friction(out, id)?;
     if !id.cross_validation.is_empty() {
         writeln!(out, "the other ways round ({}):", m.label)?;
         for c in &id.cross_validation {
@@ -231,9 +238,33 @@ fn print_text(
             }
         }
     }
+    writeln!(out, "in words:")?;
+    for sentence in &id.explanation {
+        writeln!(out, "  {sentence}")?;
+    }
     match written {
         Some(path) => writeln!(out, "model written to {path} (use it with --model {path})")?,
         None => writeln!(out, "model not written (add -o model.json to write it)")?,
+    }
+    Ok(())
+}
+
+fn print_friction(out: &mut impl Write, id: &Identification) -> Result<()> {
+    let f = &id.friction;
+    writeln!(out, "friction    {}", f.reason)?;
+    if let (Some(v), Some(sd)) = (f.coulomb_v, f.coulomb_std_dev_v) {
+        writeln!(
+            out,
+            "            Coulomb {v:.4} ± {sd:.1e} V of equivalent input{}",
+            if f.significant == Some(true) {
+                ""
+            } else {
+                " (not significant at 99 %)"
+            }
+        )?;
+    }
+    if let Some(v) = f.static_v {
+        writeln!(out, "            static (breakaway) at least {v:.4} V")?;
     }
     Ok(())
 }
@@ -347,6 +378,17 @@ fn print_model(out: &mut impl Write, m: &IdentifiedModel) -> Result<()> {
         "             {}",
         coefficients("b", &f.b, &f.b_std_dev)
     )?;
+    if let Some(fr) = &f.friction {
+        writeln!(
+            out,
+            "             c = {:.6} ± {:.2e} ({:?}: {:.4} ± {:.1e} V of equivalent input)",
+            fr.coefficient,
+            fr.coefficient_std_dev,
+            fr.term,
+            fr.equivalent_input_v,
+            fr.equivalent_input_std_dev_v
+        )?;
+    }
     let list = |v: &[_]| -> String {
         if v.is_empty() {
             "none".into()

@@ -9,6 +9,9 @@
 //! The normal equations are never formed: at order 6 on this data they would square a condition
 //! number of ~10⁴ and lose about eight digits.
 //!
+//! A structure with a friction term ([`crate::identify::FrictionTerm`]) has one more column,
+//! w(k) (1, or the Coulomb sign), estimated jointly with the dynamics like any other.
+//!
 //! A regression whose scaled condition number exceeds 1/[`RANK_TOLERANCE`] (or with an identically
 //! zero column) is rank-deficient: the error names the dependent columns, read off the right
 //! singular vector of the smallest singular value.
@@ -40,14 +43,12 @@
 //! ```
 
 use nalgebra::DMatrix;
-use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::identify::oe::Refinement;
+use crate::identify::model::{Criteria, FittedModel, regressed_signal};
 use crate::identify::structure::{
-    Method, ModelStructure, Segment, Variant, describe_segments, regression_rows,
+    Method, ModelStructure, Segment, describe_segments, regression_rows,
 };
-use crate::lti::{Discrete, TransferFunction};
 
 /// Columns are dependent when the smallest singular value of the scaled regression is below this
 /// fraction of the largest (the solution would carry fewer than ~6 correct digits).
@@ -55,159 +56,6 @@ pub const RANK_TOLERANCE: f64 = 1e-10;
 
 /// A regression whose scaled condition number exceeds this is flagged as ill-conditioned.
 pub const ILL_CONDITIONED: f64 = 1e6;
-
-/// Estimation figures of one model (definitions in the module doc).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Criteria {
-    /// Regression (or simulation) rows N.
-    pub rows: usize,
-    /// Estimated parameters d.
-    pub parameters: usize,
-    /// Loss V: mean squared one-step error (ARX) or simulation error (OE), counts².
-    pub loss: f64,
-    /// Noise variance λ = N V / (N − d), counts².
-    pub noise_variance: f64,
-    /// Akaike's final prediction error, counts².
-    pub fpe: f64,
-    /// Akaike's information criterion (MATLAB's raw AIC); `None` for an exact fit.
-    pub aic: Option<f64>,
-    /// Bayesian (Schwarz) information criterion; `None` for an exact fit.
-    pub bic: Option<f64>,
-    /// Condition number of the column-scaled regression (ARX) or Jacobian (OE).
-    pub condition_number: f64,
-}
-
-impl Criteria {
-    /// The figures for a sum of squared errors `sse` over `rows` rows with `parameters` parameters.
-    pub fn new(sse: f64, rows: usize, parameters: usize, condition_number: f64) -> Self {
-        let n = rows as f64;
-        let d = parameters as f64;
-        let loss = sse / n;
-        let constant = n * ((2.0 * std::f64::consts::PI).ln() + 1.0);
-        let log_term = (loss > 0.0).then(|| n * loss.ln());
-        Criteria {
-            rows,
-            parameters,
-            loss,
-            noise_variance: sse / (n - d),
-            fpe: loss * (1.0 + d / n) / (1.0 - d / n),
-            aic: log_term.map(|l| l + 2.0 * d + constant),
-            bic: log_term.map(|l| l + d * n.ln() + constant),
-            condition_number,
-        }
-    }
-}
-
-/// An estimated model: parameters with standard deviations, figures, and G(z).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FittedModel {
-    /// How it was estimated.
-    pub method: Method,
-    /// Its structure.
-    pub structure: ModelStructure,
-    /// Fitted denominator coefficients in DOMAIN.md's sign: A (free) or A' (imposed), lag 1 first.
-    pub a: Vec<f64>,
-    /// Standard deviations of `a`.
-    pub a_std_dev: Vec<f64>,
-    /// Input coefficients b1 … bnb (b1 multiplies u(k − nk)).
-    pub b: Vec<f64>,
-    /// Standard deviations of `b`.
-    pub b_std_dev: Vec<f64>,
-    /// Parameter covariance, `[a, b]` order, row by row.
-    pub covariance: Vec<Vec<f64>>,
-    /// Estimation figures.
-    pub criteria: Criteria,
-    /// G(z), counts/V (the integrator multiplied in for the imposed variant).
-    pub plant: TransferFunction<Discrete>,
-    /// Output-error diagnostics (`None` for ARX).
-    pub refinement: Option<Refinement>,
-}
-
-impl FittedModel {
-    /// The label, e.g. `arx2i`.
-    pub fn label(&self) -> String {
-        self.structure.label(self.method)
-    }
-
-    /// The parameter vector `[a, b]`.
-    pub fn parameters(&self) -> Vec<f64> {
-        self.a.iter().chain(&self.b).copied().collect()
-    }
-
-    /// Builds the model from parameters `[a, b]` and their covariance.
-    pub(crate) fn from_parameters(
-        method: Method,
-        structure: ModelStructure,
-        theta: &[f64],
-        covariance: &DMatrix<f64>,
-        criteria: Criteria,
-        sample_time_s: f64,
-    ) -> Result<Self> {
-        let na = structure.fitted_denominator_terms();
-        let (a, b) = theta.split_at(na);
-        let std: Vec<f64> = (0..theta.len())
-            .map(|i| covariance[(i, i)].max(0.0).sqrt())
-            .collect();
-        Ok(FittedModel {
-            method,
-            structure,
-            a: a.to_vec(),
-            a_std_dev: std[..na].to_vec(),
-            b: b.to_vec(),
-            b_std_dev: std[na..].to_vec(),
-            covariance: covariance
-                .row_iter()
-                .map(|r| r.iter().copied().collect())
-                .collect(),
-            criteria,
-            plant: plant_of(&structure, a, b, sample_time_s)?,
-            refinement: None,
-        })
-    }
-}
-
-/// G(z) from fitted coefficients: `from_arx` with the delay as leading zero input terms and, for
-/// the imposed variant, the denominator multiplied by (1 − z⁻¹).
-pub(crate) fn plant_of(
-    structure: &ModelStructure,
-    a: &[f64],
-    b: &[f64],
-    sample_time_s: f64,
-) -> Result<TransferFunction<Discrete>> {
-    let full_a = match structure.variant {
-        Variant::Free => a.to_vec(),
-        Variant::IntegratorImposed => integrate_denominator(a),
-    };
-    let mut full_b = vec![0.0; structure.input_delay - 1];
-    full_b.extend_from_slice(b);
-    TransferFunction::from_arx(&full_a, &full_b, sample_time_s)
-}
-
-/// The ARX a-coefficients of (1 − z⁻¹)(1 − a'1 z⁻¹ − …): a_i = a'_i − a'_{i−1} with a'_0 = −1.
-pub(crate) fn integrate_denominator(a_prime: &[f64]) -> Vec<f64> {
-    let at = |i: usize| {
-        if i == 0 {
-            -1.0
-        } else {
-            a_prime.get(i - 1).copied().unwrap_or(0.0)
-        }
-    };
-    (1..=a_prime.len() + 1).map(|i| at(i) - at(i - 1)).collect()
-}
-
-/// The signal the regression explains: y (free) or Δy (imposed; Δy(0) is never used).
-pub(crate) fn regressed_signal(output: &[f64], variant: Variant) -> Vec<f64> {
-    match variant {
-        Variant::Free => output.to_vec(),
-        Variant::IntegratorImposed => {
-            let mut d = vec![0.0; output.len()];
-            for k in 1..output.len() {
-                d[k] = output[k] - output[k - 1];
-            }
-            d
-        }
-    }
-}
 
 /// Estimates an ARX model of `structure` on `segments` by QR least squares (MATLAB `arx`).
 ///
@@ -320,6 +168,14 @@ fn build_regression(segments: &[Segment<'_>], structure: &ModelStructure, rows: 
     for j in 0..nb {
         push(&inputs, nk + j);
     }
+    let friction: Vec<Vec<f64>> = segments
+        .iter()
+        .filter_map(|s| structure.friction.regressor(s.output_counts))
+        .collect();
+    if !friction.is_empty() {
+        let columns: Vec<&[f64]> = friction.iter().map(Vec::as_slice).collect();
+        push(&columns, 0);
+    }
     push(&outputs, 0);
     m
 }
@@ -346,7 +202,7 @@ fn check_constant_input(
         return Err(Error::RankDeficientRegression {
             model: model.into(),
             data: data.into(),
-            columns: names[na..].join(", "),
+            columns: names[na..na + structure.input_terms].join(", "),
             condition_number: f64::INFINITY,
             hint: format!(
                 "The input is constant ({u0} V) over the estimation samples and excites no \
@@ -421,6 +277,7 @@ fn rank_deficient(
 mod tests {
     use super::*;
     use crate::identify::structure::ImposedInputTerms;
+    use crate::lti::TransferFunction;
     use crate::lti::time_response::forced_response;
 
     fn binary(n: usize) -> Vec<f64> {
@@ -442,14 +299,6 @@ mod tests {
             input_v: u,
             output_counts: y,
         }
-    }
-
-    #[test]
-    fn integrate_denominator_multiplies_by_one_minus_z() {
-        // (1 − q⁻¹)(1 − 0.98 q⁻¹) = 1 − 1.98 q⁻¹ + 0.98 q⁻²  →  a = [1.98, −0.98].
-        let a = integrate_denominator(&[0.98]);
-        assert!((a[0] - 1.98).abs() < 1e-15 && (a[1] + 0.98).abs() < 1e-15);
-        assert_eq!(integrate_denominator(&[]), vec![1.0]);
     }
 
     #[test]

@@ -49,23 +49,31 @@
 //! ```
 
 pub mod arx;
+pub mod explain;
+pub mod friction;
+pub mod model;
 pub mod oe;
 pub mod reading;
 pub mod select;
 pub mod structure;
+pub mod table;
 pub mod validate;
 
-pub use arx::{Criteria, FittedModel, fit_arx};
-pub use oe::{OeOptions, OeStop, Refinement, refine_output_error};
+pub use arx::fit_arx;
+pub use explain::explain;
+pub use friction::{FrictionChoice, FrictionFinding, MotionSummary};
+pub use model::{Criteria, FittedModel, FrictionEstimate, OeStop, Refinement};
+pub use oe::{OeOptions, refine_output_error};
 pub use reading::{ContinuousReading, Mode, read_continuous};
 pub use select::{
     Candidate, ModelWarning, PhysicalCheck, RULE, Recommendation, RecommendationBasis,
     SelectionRule, format_complex, physical_check, recommend,
 };
 pub use structure::{
-    DataSelection, ImposedInputTerms, MAX_ORDER, Method, ModelStructure, SampleRange, Segment,
-    Variant,
+    DataSelection, FrictionTerm, ImposedInputTerms, MAX_ORDER, Method, ModelStructure,
+    REST_DEAD_BAND_COUNTS, SampleRange, Segment, Variant,
 };
+pub use table::TableRow;
 pub use validate::{
     ExperimentValidation, ModelTraces, ResidualAnalysis, Role, StepComparison, ValidationSettings,
     fit_percent, residual_analysis, validate,
@@ -78,6 +86,7 @@ use crate::data::ExperimentSet;
 use crate::error::{Error, Result};
 use crate::model_file::{ModelFile, ModelSource};
 use structure::{describe_segments, regression_rows};
+use table::table_row;
 
 /// Orders lowest … highest (inclusive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -194,6 +203,8 @@ pub struct IdentifyOptions {
     pub traces: Traces,
     /// The other-ways-round cross-validation.
     pub cross_validation: CrossValidation,
+    /// The friction term of every model (default: what the data need).
+    pub friction: FrictionChoice,
 }
 
 impl Default for IdentifyOptions {
@@ -211,6 +222,7 @@ impl Default for IdentifyOptions {
             residual_lags: 25,
             traces: Traces::All,
             cross_validation: CrossValidation::RecommendedStructure,
+            friction: FrictionChoice::Auto,
         }
     }
 }
@@ -249,55 +261,6 @@ pub struct FitFailure {
     pub method: Method,
     /// The error message.
     pub reason: String,
-}
-
-/// One row of the selection table.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TableRow {
-    /// Label.
-    pub label: String,
-    /// Order.
-    pub order: usize,
-    /// Variant.
-    pub variant: Variant,
-    /// Method.
-    pub method: Method,
-    /// Parameters d.
-    pub parameters: usize,
-    /// Loss V, counts².
-    pub loss: f64,
-    /// FPE, counts².
-    pub fpe: f64,
-    /// AIC.
-    pub aic: Option<f64>,
-    /// BIC.
-    pub bic: Option<f64>,
-    /// Scaled condition number.
-    pub condition_number: f64,
-    /// One-step prediction fit on the estimation data, %.
-    pub estimation_prediction_fit_pct: Option<f64>,
-    /// Simulation fit on the estimation data, %.
-    pub estimation_simulation_fit_pct: Option<f64>,
-    /// Mean simulation (position) fit on the validation experiments, %.
-    pub validation_simulation_fit_pct: Option<f64>,
-    /// Mean velocity fit on the validation experiments, % (the score).
-    pub validation_velocity_fit_pct: Option<f64>,
-    /// Model over measured final step velocity minus one, %.
-    pub step_final_velocity_error_pct: Option<f64>,
-    /// The integrator pole.
-    pub integrator_pole_z: Option<f64>,
-    /// Largest magnitude of the other poles.
-    pub largest_other_pole_magnitude: Option<f64>,
-    /// Residuals white on every validation experiment that has residual tests (`None`: none has).
-    pub white: Option<bool>,
-    /// Residuals independent of the input on every validation experiment that has the tests.
-    pub independent: Option<bool>,
-    /// Passes the physical checks.
-    pub sensible: bool,
-    /// Number of warnings.
-    pub warnings: usize,
-    /// The recommended model.
-    pub recommended: bool,
 }
 
 /// Where the score comes from.
@@ -380,6 +343,12 @@ pub struct Identification {
     pub cross_validation: Vec<CrossFit>,
     /// Measured signals (empty when traces are off).
     pub measured: Vec<MeasuredTraces>,
+    /// The friction term used and the friction found (recommended model).
+    pub friction: FrictionFinding,
+    /// The model that carries the beam mode, when the data show one ([`Identification::mode_model`]).
+    pub mode_model_label: Option<String>,
+    /// The identification in sentences for a report ([`explain`]).
+    pub explanation: Vec<String>,
 }
 
 impl Identification {
@@ -392,6 +361,13 @@ impl Identification {
     pub fn recommended(&self) -> &IdentifiedModel {
         self.model(&self.recommendation.label)
             .expect("the recommendation names a model of the table")
+    }
+
+    /// The best-scoring physically sensible model with a lightly damped mode (ζ ≤
+    /// [`MODE_DAMPING_LIMIT`]), if any: the data show the mode when such a model passes the
+    /// physical checks.
+    pub fn mode_model(&self) -> Option<&IdentifiedModel> {
+        self.mode_model_label.as_deref().and_then(|l| self.model(l))
     }
 
     /// The recommended model as a model file (`data_file` as given by the user).
@@ -411,6 +387,8 @@ impl Identification {
             ),
             m.fit.plant.clone(),
             Some(ModelSource {
+                label: Some(m.label.clone()),
+                structure: Some(s.describe()),
                 method: m.fit.method.short_name().into(),
                 order: s.order,
                 integrator_imposed: s.variant == Variant::IntegratorImposed,
@@ -436,7 +414,9 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         DataSelection::experiment(name)
     });
     let segments = selection.segments(set)?;
-    let structures = structures(options)?;
+    let motion = MotionSummary::of(&segments);
+    let (term, friction_reason) = friction::resolve(options.friction, &motion);
+    let structures = structures(options, term)?;
     check_rows(&segments, &structures)?;
     check_output_moves(&segments)?;
 
@@ -497,7 +477,9 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         CrossValidation::RecommendedStructure => cross_fits(set, &chosen.fit, options, settings),
         CrossValidation::Off => Vec::new(),
     };
-    Ok(Identification {
+    let friction = FrictionFinding::new(term, friction_reason, motion, &chosen.fit, &segments);
+    let mode_model = find_mode_model(&models);
+    let mut id = Identification {
         sample_time_s: t,
         estimation: describe_segments(&segments),
         estimation_experiments: selection.experiments.clone(),
@@ -518,11 +500,37 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
                 .map(|e| measured_traces(e, t))
                 .collect()
         },
-    })
+        friction,
+        mode_model_label: mode_model,
+        explanation: Vec::new(),
+    };
+    id.explanation = explain(&id);
+    Ok(id)
 }
 
-/// The structures of the table: for each order, free then imposed.
-fn structures(options: &IdentifyOptions) -> Result<Vec<ModelStructure>> {
+/// A mode with a damping ratio at or below this is "lightly damped": a structural resonance.
+pub const MODE_DAMPING_LIMIT: f64 = 0.2;
+
+fn find_mode_model(models: &[IdentifiedModel]) -> Option<String> {
+    models
+        .iter()
+        .filter(|m| m.physical.sensible)
+        .filter(|m| {
+            m.reading
+                .modes
+                .iter()
+                .any(|mode| mode.damping_ratio > 0.0 && mode.damping_ratio <= MODE_DAMPING_LIMIT)
+        })
+        .max_by(|a, b| {
+            a.score_pct
+                .unwrap_or(f64::MIN)
+                .total_cmp(&b.score_pct.unwrap_or(f64::MIN))
+        })
+        .map(|m| m.label.clone())
+}
+
+/// The structures of the table: for each order, free then imposed, each with `friction`.
+fn structures(options: &IdentifyOptions, friction: FrictionTerm) -> Result<Vec<ModelStructure>> {
     let o = OrderRange::new(options.orders.lowest, options.orders.highest)?;
     let nk = options.input_delay;
     if nk == 0 || nk > o.lowest {
@@ -543,7 +551,7 @@ fn structures(options: &IdentifyOptions) -> Result<Vec<ModelStructure>> {
     for n in o.lowest..=o.highest {
         let cap = |mut s: ModelStructure| {
             s.input_terms = s.input_terms.min(n + 1 - nk);
-            s.with_input_delay(nk)
+            s.with_input_delay(nk).with_friction(friction)
         };
         if options.variants != Variants::ImposedOnly {
             out.push(cap(ModelStructure::free(n)));
@@ -662,21 +670,16 @@ fn analyze(
         fit.refinement.as_ref(),
         &reading,
     );
-    let physical = physical_check(&poles_z, &zeros_z, &reading);
     let mut validation: Vec<ExperimentValidation> = segments
         .iter()
-        .map(|s| validate(&fit.plant, fit.method, s, Role::Estimation, settings))
+        .map(|s| validate(&fit, s, Role::Estimation, settings))
         .collect::<Result<_>>()?;
     for name in validation_names {
         let segment = Segment::of(set.require(name)?, None)?;
-        validation.push(validate(
-            &fit.plant,
-            fit.method,
-            &segment,
-            Role::Validation,
-            settings,
-        )?);
+        validation.push(validate(&fit, &segment, Role::Validation, settings)?);
     }
+    let mut physical = physical_check(&poles_z, &zeros_z, &reading);
+    select::check_zeros_and_step(&mut physical, &fit, &zeros_z, &validation);
     let scored_role = match basis {
         ValidationBasis::IndependentExperiments => Role::Validation,
         ValidationBasis::EstimationDataOnly => Role::Estimation,
@@ -701,60 +704,10 @@ fn analyze(
 }
 
 /// The mean of the values, `None` if any is `None` or there are none.
-fn mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
+pub(crate) fn mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
     let v: Option<Vec<f64>> = values.collect();
     let v = v?;
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
-fn table_row(m: &IdentifiedModel, recommended: bool) -> TableRow {
-    let c = &m.fit.criteria;
-    let of_role = |role: Role| m.validation.iter().filter(move |v| v.role == role);
-    let estimation = of_role(Role::Estimation).next();
-    let integrator = m.reading.integrator_pole_z;
-    let largest_other = m
-        .poles_z
-        .iter()
-        .filter(|p| !(p.im == 0.0 && Some(p.re) == integrator))
-        .map(|p| p.norm())
-        .max_by(f64::total_cmp);
-    // Over the validation experiments that have residual tests (none for a constant input).
-    let all_validation = |f: fn(&ResidualAnalysis) -> bool| -> Option<bool> {
-        let v: Vec<bool> = of_role(Role::Validation)
-            .filter_map(|v| v.residuals.as_ref().map(f))
-            .collect();
-        (!v.is_empty()).then(|| v.iter().all(|b| *b))
-    };
-    TableRow {
-        label: m.label.clone(),
-        order: m.fit.structure.order,
-        variant: m.fit.structure.variant,
-        method: m.fit.method,
-        parameters: c.parameters,
-        loss: c.loss,
-        fpe: c.fpe,
-        aic: c.aic,
-        bic: c.bic,
-        condition_number: c.condition_number,
-        estimation_prediction_fit_pct: estimation.and_then(|v| v.prediction_fit_pct),
-        estimation_simulation_fit_pct: estimation.and_then(|v| v.simulation_fit_pct),
-        validation_simulation_fit_pct: mean(
-            of_role(Role::Validation).map(|v| v.simulation_fit_pct),
-        ),
-        validation_velocity_fit_pct: m.score_pct,
-        step_final_velocity_error_pct: m
-            .validation
-            .iter()
-            .filter_map(|v| v.step.as_ref())
-            .find_map(|s| s.final_velocity_error_pct),
-        integrator_pole_z: integrator,
-        largest_other_pole_magnitude: largest_other,
-        white: all_validation(|r| r.white),
-        independent: all_validation(|r| r.independent),
-        sensible: m.physical.sensible,
-        warnings: m.warnings.len(),
-        recommended,
-    }
 }
 
 /// Fits `chosen`'s structure and method on each experiment with a varying input and validates
@@ -789,7 +742,7 @@ fn cross_fits(
                     .filter(|other| other.name() != e.name())
                     .filter_map(|other| Segment::of(other, None).ok())
                     .map(|seg| {
-                        let v = validate(&fit.plant, fit.method, &seg, Role::Validation, settings)?;
+                        let v = validate(&fit, &seg, Role::Validation, settings)?;
                         Ok(CrossResult {
                             experiment: v.experiment,
                             simulation_fit_pct: v.simulation_fit_pct,

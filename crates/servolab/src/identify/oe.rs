@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::identify::arx::{Criteria, FittedModel, regressed_signal};
+use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement, regressed_signal};
 use crate::identify::structure::{Method, ModelStructure, Segment, Variant};
 
 /// Levenberg–Marquardt settings.
@@ -48,31 +48,6 @@ impl Default for OeOptions {
             relative_tolerance: 1e-10,
         }
     }
-}
-
-/// Why the iteration stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OeStop {
-    /// An accepted step changed the cost by less than the tolerance.
-    Converged,
-    /// No step lowered the cost even with heavy damping: a minimum to working precision.
-    NoDescent,
-    /// The iteration limit was reached first.
-    IterationLimit,
-}
-
-/// Diagnostics of an output-error refinement.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Refinement {
-    /// Iterations used.
-    pub iterations: usize,
-    /// Why it stopped.
-    pub stop: OeStop,
-    /// Mean squared simulation error of the starting (ARX) model, counts².
-    pub initial_loss: f64,
-    /// Mean squared simulation error at the end, counts².
-    pub final_loss: f64,
 }
 
 /// Refines `start` (an ARX fit of the same segments) to the output-error optimum (MATLAB `oe`).
@@ -215,6 +190,8 @@ struct Problem<'a> {
     segments: &'a [Segment<'a>],
     structure: ModelStructure,
     signals: Vec<Vec<f64>>,
+    /// The friction column w(k) of each segment (from the measured output), if any.
+    friction: Vec<Option<Vec<f64>>>,
     rows: usize,
 }
 
@@ -224,12 +201,17 @@ impl<'a> Problem<'a> {
             .iter()
             .map(|s| regressed_signal(s.output_counts, structure.variant))
             .collect();
+        let friction = segments
+            .iter()
+            .map(|s| structure.friction.regressor(s.output_counts))
+            .collect();
         let first = structure.first_row();
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();
         Problem {
             segments,
             structure,
             signals,
+            friction,
             rows,
         }
     }
@@ -241,15 +223,18 @@ impl<'a> Problem<'a> {
         jacobian: bool,
     ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
         let na = self.structure.fitted_denominator_terms();
+        let nb = self.structure.input_terms;
         let nk = self.structure.input_delay;
         let d = theta.len();
         let first = self.structure.first_row();
         let integrate = self.structure.variant == Variant::IntegratorImposed;
-        let (a, b) = theta.split_at(na);
+        let (a, rest) = theta.split_at(na);
+        let (b, c) = rest.split_at(nb);
         let mut r = DVector::zeros(self.rows);
         let mut jm = jacobian.then(|| DMatrix::zeros(self.rows, d));
         let mut row = 0;
-        for (seg, signal) in self.segments.iter().zip(&self.signals) {
+        for ((seg, signal), w) in self.segments.iter().zip(&self.signals).zip(&self.friction) {
+            let w_at = |k: usize| w.as_ref().map_or(0.0, |w| w[k]);
             let n = seg.len();
             let mut s_hat = signal.clone();
             // Sensitivities of ŝ (row-major n × d) and their running sums for ŷ.
@@ -268,6 +253,9 @@ impl<'a> Problem<'a> {
                 for (jb, bj) in b.iter().enumerate() {
                     v += bj * seg.input_v[k - nk - jb];
                 }
+                if let Some(c) = c.first() {
+                    v += c * w_at(k);
+                }
                 if !v.is_finite() || v.abs() > 1e15 {
                     return None;
                 }
@@ -276,8 +264,10 @@ impl<'a> Problem<'a> {
                     for p in 0..d {
                         let mut g = if p < na {
                             s_hat[k - 1 - p]
-                        } else {
+                        } else if p < na + nb {
                             seg.input_v[k - nk - (p - na)]
+                        } else {
+                            w_at(k)
                         };
                         for i in 0..na {
                             if k - 1 - i >= first {
@@ -316,7 +306,7 @@ impl<'a> Problem<'a> {
 mod tests {
     use super::*;
     use crate::identify::arx::fit_arx;
-    use crate::identify::structure::ImposedInputTerms;
+    use crate::identify::structure::{FrictionTerm, ImposedInputTerms};
 
     /// The exact Jacobian agrees with central finite differences of the residuals.
     #[test]
@@ -333,9 +323,12 @@ mod tests {
             input_v: &u,
             output_counts: &y,
         }];
+        let imposed = ModelStructure::integrator_imposed(3, ImposedInputTerms::SameAsOrder);
         for structure in [
             ModelStructure::free(3),
-            ModelStructure::integrator_imposed(3, ImposedInputTerms::SameAsOrder),
+            imposed,
+            imposed.with_friction(FrictionTerm::Offset),
+            ModelStructure::free(2).with_friction(FrictionTerm::Coulomb),
         ] {
             let problem = Problem::new(&seg, structure);
             let theta: Vec<f64> = (0..structure.parameters())

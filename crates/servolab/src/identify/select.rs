@@ -23,10 +23,19 @@
 //!   is positive, so a clearly negative real pole has no continuous-time meaning;
 //! - no pole and zero are within [`CANCELLATION_DISTANCE`] (0.02) of each other: such a pair does
 //!   nothing but fit noise, so the order is too high;
-//! - the DC velocity gain K is finite and non-zero.
+//! - the DC velocity gain K is finite and non-zero;
+//! - no **real zero above z = 1** unless the data insist: a real zero z₀ > 1 is not physical for
+//!   this plant (DOMAIN.md; it is what unmodelled one-way friction leaves in a linear fit), so
+//!   it disqualifies unless z₀ − [`ZERO_CONFIDENCE_Z`]·σ(z₀) > 1, i.e. the zero is above 1 at
+//!   99 % confidence. σ(z₀) is the delta method's: ∂z₀/∂bⱼ = −z₀^(nb−j) / B'(z₀) on the
+//!   numerator B(z) = b₁ z^(nb−1) + … + b_nb, with the b covariance of the fit;
+//! - the velocity gain is **consistent with the step experiment**: where a validation
+//!   experiment is a step, the model's final velocity (friction term included) is within
+//!   [`STEP_VELOCITY_TOLERANCE_PCT`] (5 %) of the measured one.
 //!
-//! Zeros outside the unit circle are *not* disqualifying: the ZOH of the beam-mode model has one
-//! (relative degree 4 sampled at 25 Hz). They are warned about, since they limit a controller.
+//! Other zeros outside the unit circle are *not* disqualifying: the ZOH of the beam-mode model
+//! has a real one on the negative axis (relative degree 4 sampled at 25 Hz, about −7.6). They
+//! are warned about, since they limit a controller.
 
 use std::fmt;
 
@@ -34,9 +43,10 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::identify::arx::{Criteria, ILL_CONDITIONED};
-use crate::identify::oe::{OeStop, Refinement};
+use crate::identify::arx::ILL_CONDITIONED;
+use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement};
 use crate::identify::reading::ContinuousReading;
+use crate::identify::validate::{ExperimentValidation, Role};
 
 /// A pole within this distance of z = 1 is the integrator (the acceptance's 0.01).
 pub const INTEGRATOR_TOLERANCE: f64 = 0.01;
@@ -44,12 +54,18 @@ pub const INTEGRATOR_TOLERANCE: f64 = 0.01;
 pub const CANCELLATION_DISTANCE: f64 = 0.02;
 /// Real poles below the negative of this are not physical.
 pub const NEGATIVE_POLE_LIMIT: f64 = 0.1;
+/// A real zero above 1 is accepted only when it exceeds 1 by this many standard deviations (99 %).
+pub const ZERO_CONFIDENCE_Z: f64 = 2.575_829_303_548_901;
+/// The largest model-versus-measured final step velocity difference of a sensible model, %.
+pub const STEP_VELOCITY_TOLERANCE_PCT: f64 = 5.0;
 
 /// The recommendation rule, as printed with the table.
 pub const RULE: &str = "score = mean velocity fit % of the differentiated comparison on the \
     validation experiments; among the models whose poles and zeros make physical sense (a real \
     pole within 0.01 of z = 1, every other pole inside the unit circle, no real pole below -0.1, \
-    no pole-zero pair closer than 0.02, a finite non-zero velocity gain) and whose score is \
+    no pole-zero pair closer than 0.02, a finite non-zero velocity gain, no real zero above 1 \
+    unless it is above 1 at 99 % confidence, a final step velocity within 5 % of the measured \
+    one) and whose score is \
     within the tolerance of the best score among them, the lowest order wins; among equal \
     orders, the highest score";
 
@@ -291,6 +307,61 @@ pub fn physical_check(
         sensible: reasons.is_empty(),
         reasons,
     }
+}
+
+/// Adds the zero and step checks of the module doc to `check`.
+pub fn check_zeros_and_step(
+    check: &mut PhysicalCheck,
+    fit: &FittedModel,
+    zeros: &[Complex64],
+    validation: &[ExperimentValidation],
+) {
+    for z in zeros.iter().filter(|z| z.im == 0.0 && z.re > 1.0) {
+        let sigma = real_zero_std_dev(&fit.b, &fit.covariance, fit.a.len(), z.re);
+        let insisted = sigma.is_some_and(|s| z.re - ZERO_CONFIDENCE_Z * s > 1.0);
+        if !insisted {
+            check.reasons.push(format!(
+                "real zero at z = {:.4} above 1 (not physical for this plant; σ = {}: the data \
+                 do not insist on it)",
+                z.re,
+                sigma.map_or("n/a".into(), |s| format!("{s:.3}"))
+            ));
+        }
+    }
+    let step = validation
+        .iter()
+        .filter(|v| v.role == Role::Validation)
+        .filter_map(|v| v.step.as_ref())
+        .find_map(|s| s.final_velocity_error_pct);
+    if let Some(e) = step.filter(|e| e.abs() > STEP_VELOCITY_TOLERANCE_PCT) {
+        check.reasons.push(format!(
+            "final step velocity {e:+.1} % off the measured one (more than \
+             {STEP_VELOCITY_TOLERANCE_PCT} %): the velocity gain is not the step's"
+        ));
+    }
+    check.sensible = check.reasons.is_empty();
+}
+
+/// σ of the real root `z0` of b₁ z^(nb−1) + … + b_nb by the delta method (b's covariance is the
+/// block after the `na` denominator terms of `covariance`).
+pub fn real_zero_std_dev(b: &[f64], covariance: &[Vec<f64>], na: usize, z0: f64) -> Option<f64> {
+    let nb = b.len();
+    let derivative: f64 = (0..nb.saturating_sub(1))
+        .map(|j| b[j] * (nb - 1 - j) as f64 * z0.powi((nb - 2 - j) as i32))
+        .sum();
+    if derivative == 0.0 || !derivative.is_finite() {
+        return None;
+    }
+    let g: Vec<f64> = (0..nb)
+        .map(|j| -z0.powi((nb - 1 - j) as i32) / derivative)
+        .collect();
+    let mut var = 0.0;
+    for i in 0..nb {
+        for j in 0..nb {
+            var += g[i] * g[j] * covariance.get(na + i)?.get(na + j)?;
+        }
+    }
+    (var.is_finite() && var >= 0.0).then(|| var.sqrt())
 }
 
 /// The tunable part of the rule.

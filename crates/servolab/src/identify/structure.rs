@@ -12,6 +12,19 @@
 //!   a denominator of degree two, so n terms are what the physics needs. [`ImposedInputTerms::OneFewer`]
 //!   gives n − 1 terms (one fewer parameter; at order 1 it is still one term).
 //!
+//! A structure may carry one **friction term** ([`FrictionTerm`]) estimated jointly with the
+//! dynamics, one more column c·w(k) in the same equation (for y, or Δy when imposed):
+//!
+//! - [`FrictionTerm::Offset`]: w(k) = 1. With one-way rotation (the brief's biased inputs)
+//!   Coulomb friction is a constant torque, i.e. a constant input offset d = c / B(1) volts
+//!   (B(1) = Σ bⱼ: the constant passes through the same DC gain as the input);
+//! - [`FrictionTerm::Coulomb`]: w(k) = sgn(Δy(k−1)), the sign of the velocity over the previous
+//!   sample, with a dead band for rest: |Δy(k−1)| ≤ [`REST_DEAD_BAND_COUNTS`] (1 count per
+//!   sample, 25 counts/s at 25 Hz) counts as rest, w = 0. The friction level is
+//!   Fc = −c / B(1) volts of equivalent input (torque −Fc·sgn(ω) at the input).
+//!
+//! Both are read in volts of equivalent input by [`crate::identify::FrictionEstimate`].
+//!
 //! The input delay nk (≥ 1, default 1) shifts every input term; nk + nb − 1 may not exceed n, so
 //! the order stays the denominator degree. Least squares uses the rows k = n … N−1 of each segment
 //! (DOMAIN.md), and a row never straddles two experiments.
@@ -42,6 +55,70 @@ pub enum ImposedInputTerms {
     SameAsOrder,
     /// n − 1 terms (at least one).
     OneFewer,
+}
+
+/// |Δy| per sample at or below this (counts) is rest for the Coulomb regressor.
+pub const REST_DEAD_BAND_COUNTS: f64 = 1.0;
+
+/// The friction term a model carries besides its linear dynamics (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionTerm {
+    /// No friction term: the linear model alone.
+    #[default]
+    None,
+    /// A constant term: the Coulomb friction of one-way rotation (label suffix `o`).
+    Offset,
+    /// c·sgn(Δy(k−1)) with the rest dead band: Coulomb friction that reverses with the
+    /// velocity (label suffix `c`).
+    Coulomb,
+}
+
+impl FrictionTerm {
+    /// The regression column w(k) for `output` (counts), k = 0 … N−1 (module doc); `None`
+    /// without a term. w(0) = 0 for the Coulomb term (no Δy(−1)); rows start at k ≥ 2.
+    ///
+    /// ```
+    /// use servolab::identify::FrictionTerm;
+    /// let w = FrictionTerm::Coulomb.regressor(&[0.0, 5.0, 5.0, 2.0, 2.5]).unwrap();
+    /// assert_eq!(w, [0.0, 0.0, 1.0, 0.0, -1.0]);
+    /// assert_eq!(FrictionTerm::Offset.regressor(&[0.0, 1.0]).unwrap(), [1.0, 1.0]);
+    /// ```
+    pub fn regressor(self, output: &[f64]) -> Option<Vec<f64>> {
+        match self {
+            FrictionTerm::None => None,
+            FrictionTerm::Offset => Some(vec![1.0; output.len()]),
+            FrictionTerm::Coulomb => Some(
+                (0..output.len())
+                    .map(|k| {
+                        if k < 2 {
+                            return 0.0;
+                        }
+                        let dy = output[k - 1] - output[k - 2];
+                        if dy.abs() <= REST_DEAD_BAND_COUNTS {
+                            0.0
+                        } else {
+                            dy.signum()
+                        }
+                    })
+                    .collect(),
+            ),
+        }
+    }
+
+    /// The regression column's name.
+    pub fn column_name(self) -> Option<&'static str> {
+        match self {
+            FrictionTerm::None => None,
+            FrictionTerm::Offset => Some("1"),
+            FrictionTerm::Coulomb => Some("sgn(Δy(k-1))"),
+        }
+    }
+
+    /// Parameters it adds (0 or 1).
+    pub fn parameters(self) -> usize {
+        usize::from(self != FrictionTerm::None)
+    }
 }
 
 /// How a model's parameters were estimated.
@@ -83,6 +160,9 @@ pub struct ModelStructure {
     pub input_terms: usize,
     /// Input delay nk ≥ 1: the first input term is u(k − nk).
     pub input_delay: usize,
+    /// The friction term estimated with the dynamics.
+    #[serde(default)]
+    pub friction: FrictionTerm,
 }
 
 impl ModelStructure {
@@ -93,6 +173,7 @@ impl ModelStructure {
             order,
             input_terms: order,
             input_delay: 1,
+            friction: FrictionTerm::None,
         }
     }
 
@@ -107,6 +188,7 @@ impl ModelStructure {
             order,
             input_terms,
             input_delay: 1,
+            friction: FrictionTerm::None,
         }
     }
 
@@ -116,6 +198,11 @@ impl ModelStructure {
             input_delay,
             ..self
         }
+    }
+
+    /// The same structure with friction term `friction`.
+    pub fn with_friction(self, friction: FrictionTerm) -> Self {
+        ModelStructure { friction, ..self }
     }
 
     /// Fitted denominator terms: n (free) or n − 1 (imposed).
@@ -128,16 +215,21 @@ impl ModelStructure {
 
     /// Number of estimated parameters d.
     pub fn parameters(&self) -> usize {
-        self.fitted_denominator_terms() + self.input_terms
+        self.fitted_denominator_terms() + self.input_terms + self.friction.parameters()
     }
 
     /// The first sample k (within a segment) that can be a regression row.
     pub fn first_row(&self) -> usize {
         let input_lag = self.input_delay + self.input_terms - 1;
-        match self.variant {
+        let first = match self.variant {
             Variant::Free => self.order.max(input_lag),
             // Δy(k − i) exists for k − i ≥ 1.
             Variant::IntegratorImposed => (self.fitted_denominator_terms() + 1).max(input_lag),
+        };
+        // sgn(Δy(k − 1)) needs y(k − 2).
+        match self.friction {
+            FrictionTerm::Coulomb => first.max(2),
+            FrictionTerm::None | FrictionTerm::Offset => first,
         }
     }
 
@@ -180,7 +272,8 @@ impl ModelStructure {
     }
 
     /// A short label: `arx2`, `arx2i`, `oe4i`; `b3` is appended when the input terms differ from
-    /// the order and `k2` when the delay is not 1.
+    /// the order, `k2` when the delay is not 1, and `o` (offset) or `c` (Coulomb) for a
+    /// friction term: `oe2io`.
     pub fn label(&self, method: Method) -> String {
         let mut label = format!("{}{}", method.short_name(), self.order);
         if self.variant == Variant::IntegratorImposed {
@@ -192,6 +285,11 @@ impl ModelStructure {
         if self.input_delay != 1 {
             label.push_str(&format!("k{}", self.input_delay));
         }
+        match self.friction {
+            FrictionTerm::None => {}
+            FrictionTerm::Offset => label.push('o'),
+            FrictionTerm::Coulomb => label.push('c'),
+        }
         label
     }
 
@@ -201,8 +299,13 @@ impl ModelStructure {
             Variant::Free => "free",
             Variant::IntegratorImposed => "integrator imposed",
         };
+        let friction = match self.friction {
+            FrictionTerm::None => "",
+            FrictionTerm::Offset => ", with a constant (offset) term",
+            FrictionTerm::Coulomb => ", with a Coulomb term sgn(Δy(k-1))",
+        };
         format!(
-            "order {}, {variant}, {} input term{} from u(k-{})",
+            "order {}, {variant}, {} input term{} from u(k-{}){friction}",
             self.order,
             self.input_terms,
             if self.input_terms == 1 { "" } else { "s" },
@@ -220,6 +323,7 @@ impl ModelStructure {
             .map(|i| format!("{y}(k-{i})"))
             .collect();
         names.extend((0..self.input_terms).map(|j| format!("u(k-{})", self.input_delay + j)));
+        names.extend(self.friction.column_name().map(str::to_string));
         names
     }
 }

@@ -19,6 +19,12 @@
 //! - **the step comparison**, for an experiment whose input is a step (constant but non-zero, or
 //!   one jump): the simulated response against the measured one, and the final velocities (the
 //!   mean over the last tenth of the record) — the DC velocity gain seen by a 1.5 V step;
+//! - **friction terms**: a model with a friction term ([`crate::identify::FrictionTerm`]) adds
+//!   c·w(k) to every recursion (position, prediction and velocity), with w(k) from the
+//!   experiment's measured output (1, or the sign of its measured velocity), so the term is
+//!   validated with the dynamics. For the velocity model the same c applies: exactly when the
+//!   integrator is imposed (c is the Δy equation's constant), to within the integrator's
+//!   distance from 1 for a free model;
 //! - **fit %** = 100 (1 − ‖y − ŷ‖ / ‖y − mean(y)‖), MATLAB's NRMSE fit, over the samples the
 //!   model runs freely (k ≥ n). 100 is perfect; it is unbounded below (a drifting simulation can
 //!   score −1000 %). `None` when the measured signal is constant;
@@ -34,6 +40,7 @@
 use serde::Serialize;
 
 use crate::error::Result;
+use crate::identify::model::FittedModel;
 use crate::identify::structure::{Method, Segment};
 use crate::lti::{Discrete, TransferFunction, synthetic_division};
 
@@ -183,26 +190,40 @@ pub fn velocity_model(plant: &TransferFunction<Discrete>) -> Result<(LagForm, Op
     }
 }
 
-/// Free-run simulation of `form` on input `u`, initialized with `s` for k < `start`.
-pub fn simulate(form: &LagForm, s: &[f64], u: &[f64], start: usize) -> Vec<f64> {
+/// Free-run simulation of `form` on input `u`, initialized with `s` for k < `start`, with the
+/// additive term `disturbance[k]` (c·w(k) of a friction term; empty for none).
+pub fn simulate(
+    form: &LagForm,
+    s: &[f64],
+    u: &[f64],
+    disturbance: &[f64],
+    start: usize,
+) -> Vec<f64> {
     let mut out = s.to_vec();
     for k in start..s.len() {
-        out[k] = step(form, &out, u, k);
+        out[k] = step(form, &out, u, disturbance, k);
     }
     out
 }
 
-/// One-step prediction of `form` from the measured `s` (the first `start` values are `s`).
-pub fn predict_one_step(form: &LagForm, s: &[f64], u: &[f64], start: usize) -> Vec<f64> {
+/// One-step prediction of `form` from the measured `s` (the first `start` values are `s`),
+/// with the additive term `disturbance[k]` as in [`simulate`].
+pub fn predict_one_step(
+    form: &LagForm,
+    s: &[f64],
+    u: &[f64],
+    disturbance: &[f64],
+    start: usize,
+) -> Vec<f64> {
     let mut out = s.to_vec();
     for k in start..s.len() {
-        out[k] = step(form, s, u, k);
+        out[k] = step(form, s, u, disturbance, k);
     }
     out
 }
 
-fn step(form: &LagForm, past: &[f64], u: &[f64], k: usize) -> f64 {
-    let mut v = 0.0;
+fn step(form: &LagForm, past: &[f64], u: &[f64], disturbance: &[f64], k: usize) -> f64 {
+    let mut v = disturbance.get(k).copied().unwrap_or(0.0);
     for (i, a) in form.a.iter().enumerate() {
         v += a * past[k - 1 - i];
     }
@@ -323,22 +344,29 @@ pub struct ValidationSettings {
     pub keep_traces: bool,
 }
 
-/// Compares `plant` (estimated by `method`) with `segment`.
+/// Compares the model `fit` (its G(z) and friction term) with `segment`.
 pub fn validate(
-    plant: &TransferFunction<Discrete>,
-    method: Method,
+    fit: &FittedModel,
     segment: &Segment<'_>,
     role: Role,
     settings: ValidationSettings,
 ) -> Result<ExperimentValidation> {
+    let plant = &fit.plant;
     let t = plant.sample_time_s();
     let (y, u) = (segment.output_counts, segment.input_v);
     let n = y.len();
+    let c = fit.friction_coefficient();
+    let disturbance: Vec<f64> = fit
+        .structure
+        .friction
+        .regressor(y)
+        .map(|w| w.iter().map(|w| c * w).collect())
+        .unwrap_or_default();
     let form = lag_form(plant)?;
     let start = form.start(0).min(n);
-    let simulated = simulate(&form, y, u, start);
-    let predicted = match method {
-        Method::Arx => predict_one_step(&form, y, u, start),
+    let simulated = simulate(&form, y, u, &disturbance, start);
+    let predicted = match fit.method {
+        Method::Arx => predict_one_step(&form, y, u, &disturbance, start),
         Method::OutputError => simulated.clone(),
     };
     let (vform, _) = velocity_model(plant)?;
@@ -346,7 +374,7 @@ pub fn validate(
         .map(|k| if k == 0 { 0.0 } else { y[k] - y[k - 1] })
         .collect();
     let vstart = vform.start(1).min(n);
-    let dv = simulate(&vform, &dy, u, vstart);
+    let dv = simulate(&vform, &dy, u, &disturbance, vstart);
     let velocity: Vec<f64> = dv.iter().skip(1).map(|d| d / t).collect();
     let measured_velocity: Vec<f64> = dy.iter().skip(1).map(|d| d / t).collect();
     let vfrom = vstart.max(1) - 1;
@@ -428,7 +456,7 @@ mod tests {
         let dy: Vec<f64> = (0..50)
             .map(|k| if k == 0 { 0.0 } else { y[k] - y[k - 1] })
             .collect();
-        let sim = simulate(&v, &dy, &u, v.start(1));
+        let sim = simulate(&v, &dy, &u, &[], v.start(1));
         for k in 1..50 {
             assert!((sim[k] - dy[k]).abs() < 1e-9 * (1.0 + dy[k].abs()));
         }

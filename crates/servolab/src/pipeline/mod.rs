@@ -400,6 +400,8 @@ fn choose_models(config: &RunConfig, id: &Identification) -> Result<(ModelFile, 
     let chosen = id.recommended();
     let plant = chosen.fit.plant.clone();
     let source = ModelSource {
+        label: Some(chosen.label.clone()),
+        structure: Some(chosen.fit.structure.describe()),
         method: chosen.fit.method.short_name().into(),
         order: chosen.fit.structure.order,
         integrator_imposed: chosen.fit.structure.variant == Variant::IntegratorImposed,
@@ -414,13 +416,18 @@ fn choose_models(config: &RunConfig, id: &Identification) -> Result<(ModelFile, 
     }];
     if config.design.model_set == config::ModelSetChoice::Validated {
         let threshold = id.recommendation.threshold_pct;
-        for m in &id.models {
+        // The model that carries the beam mode, whenever the data show one, comes first.
+        let mode = id.mode_model().filter(|m| m.label != chosen.label);
+        for m in mode.into_iter().chain(&id.models) {
+            if set.iter().any(|s| s.label == m.label) {
+                continue;
+            }
             if set.len() >= 4 {
                 break;
             }
+            let is_mode = mode.is_some_and(|x| x.label == m.label);
             let passes = m.physical.sensible
-                && m.label != chosen.label
-                && matches!((m.score_pct, threshold), (Some(s), Some(t)) if s >= t);
+                && (is_mode || matches!((m.score_pct, threshold), (Some(s), Some(t)) if s >= t));
             if passes && m.fit.plant.is_strictly_proper() {
                 set.push(NamedModel {
                     label: m.label.clone(),
@@ -667,6 +674,8 @@ impl RunResult {
             },
             model: self.identification.recommended().label.clone(),
             model_plant: self.model.plant.clone(),
+            friction_coulomb_v: self.identification.friction.coulomb_v,
+            friction_static_v: self.identification.friction.static_v,
             lab_rig: self.lab_rig.clone(),
             designs: rows,
             failures: self.failures.clone(),
@@ -700,6 +709,10 @@ pub struct Summary {
     pub model: String,
     /// The chosen model.
     pub model_plant: TransferFunction<Discrete>,
+    /// The Coulomb friction identified, volts of equivalent input (`None`: no friction term).
+    pub friction_coulomb_v: Option<f64>,
+    /// The static (breakaway) friction, a lower bound, where the data show breakaway, volts.
+    pub friction_static_v: Option<f64>,
     /// The rig of the lab figures.
     pub lab_rig: Option<LabRig>,
     /// One row per design.
