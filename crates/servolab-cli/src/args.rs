@@ -65,8 +65,9 @@ pub enum Command {
 #[derive(Debug, Subcommand)]
 pub enum LabCommand {
     /// Run the seed's identification experiments on the rig (random binary, random normal, a
-    /// 1.5 V step; 501 samples each) and write them as a MAT-file, with the rig's parameters in
-    /// a sidecar JSON file beside it (data.mat -> data.rig.json), never in the data.
+    /// 1.5 V step; 501 samples each; or --input zero-mean / closed-loop) and write them as a
+    /// MAT-file, with the rig's parameters and the travel used in a sidecar JSON file beside
+    /// it (data.mat -> data.rig.json), never in the data.
     Experiment(LabExperimentArgs),
     /// Evaluate a controller on the rig over the reference trajectory: RMS error, peak |u|,
     /// saturation, chatter, and whether the beam hit the bumpers.
@@ -104,6 +105,22 @@ pub struct LabExperimentArgs {
     /// Replace the output files if they exist.
     #[arg(long)]
     pub force: bool,
+    /// The experiments' inputs: the brief's biased signals (one-way rotation), zero-mean
+    /// signals around a slow bias (the velocity reverses), or closed loop (a low-gain PD holds
+    /// the beam; the test signals are added to its command).
+    #[arg(long, value_enum, default_value = "brief")]
+    pub input: ExperimentInputArg,
+}
+
+/// The inputs of `servolab lab experiment`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExperimentInputArg {
+    /// Random binary 0.5/3.5 V, random normal around 2 V, a 1.5 V step.
+    Brief,
+    /// ±1 V random binary and 0.5 V normal around 0.6 V·sin(2πt/10 s), the 1.5 V step.
+    ZeroMean,
+    /// A PD holds the beam at 0; the zero-mean signals and a 1.5 V step added to its command.
+    ClosedLoop,
 }
 
 /// Arguments of `servolab lab evaluate`.
@@ -370,7 +387,7 @@ pub enum FrictionArg {
     Auto,
     /// A constant term (one-way rotation).
     Offset,
-    /// c·sgn(velocity), rest within 1 count per sample.
+    /// c·sgn(velocity) (mean of the last two samples' signs), rest within 1 count per sample.
     Coulomb,
     /// No friction term.
     None,

@@ -10,13 +10,15 @@ use servolab::controller::Controller;
 use servolab::data::ExperimentSet;
 use servolab::design::files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, LabEvaluation, TravelCheck, evaluate_on_rig};
-use servolab::lab::experiment::{ExperimentSidecar, run_lab_experiments, sidecar_path};
+use servolab::lab::experiment::{
+    ExperimentKind, ExperimentSidecar, run_lab_experiments_of, sidecar_path,
+};
 use servolab::lab::rig::RigParameters;
 use servolab::output::{Overwrite, write_atomic};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use super::simulate::{controller_from_args, print_metrics, print_samples};
-use crate::args::{LabCommand, LabEvaluateArgs, LabExperimentArgs, RigArgs};
+use crate::args::{ExperimentInputArg, LabCommand, LabEvaluateArgs, LabExperimentArgs, RigArgs};
 
 pub fn run(command: &LabCommand) -> Result<()> {
     match command {
@@ -120,7 +122,12 @@ fn experiment(args: &LabExperimentArgs) -> Result<()> {
         }
         Overwrite::Refuse
     };
-    let lab = run_lab_experiments(&base, args.rig.seed, args.rig.vary)
+    let kind = match args.input {
+        ExperimentInputArg::Brief => ExperimentKind::Brief,
+        ExperimentInputArg::ZeroMean => ExperimentKind::ZeroMean,
+        ExperimentInputArg::ClosedLoop => ExperimentKind::ClosedLoop,
+    };
+    let lab = run_lab_experiments_of(kind, &base, args.rig.seed, args.rig.vary)
         .context("cannot run the experiments on the rig")?;
     let mat = encode_data_mat(&lab.set)?;
     write_atomic(&args.output, &mat, overwrite)?;
@@ -133,6 +140,18 @@ fn experiment(args: &LabExperimentArgs) -> Result<()> {
         lab.set.experiments()[0].len(),
         lab.set.sample_time_s(),
         describe_variation(&args.rig)
+    )?;
+    let travel: Vec<String> = lab
+        .sidecar
+        .travel
+        .iter()
+        .map(|t| format!("{} {:.0}", t.experiment, t.max_abs_counts))
+        .collect();
+    writeln!(
+        out,
+        "input {:?}; largest |y| from the start, counts: {}",
+        kind,
+        travel.join(", ")
     )?;
     writeln!(
         out,

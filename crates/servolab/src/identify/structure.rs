@@ -18,9 +18,11 @@
 //! - [`FrictionTerm::Offset`]: w(k) = 1. With one-way rotation (the brief's biased inputs)
 //!   Coulomb friction is a constant torque, i.e. a constant input offset d = c / B(1) volts
 //!   (B(1) = Σ bⱼ: the constant passes through the same DC gain as the input);
-//! - [`FrictionTerm::Coulomb`]: w(k) = sgn(Δy(k−1)), the sign of the velocity over the previous
-//!   sample, with a dead band for rest: |Δy(k−1)| ≤ [`REST_DEAD_BAND_COUNTS`] (1 count per
-//!   sample, 25 counts/s at 25 Hz) counts as rest, w = 0. The friction level is
+//! - [`FrictionTerm::Coulomb`]: w(k) = ½ (σ(k) + σ(k−1)), σ(j) = sgn(Δy(j)) the sign of the
+//!   measured velocity over the sample interval (j−1, j), with a dead band for rest:
+//!   |Δy(j)| ≤ [`REST_DEAD_BAND_COUNTS`] (1 count per sample, 25 counts/s at 25 Hz) counts as
+//!   rest, σ = 0. The friction torque of the intervals (k−1, k) and (k−2, k−1) reaches y(k)
+//!   like u(k−1) and u(k−2) do; the mean of the two signs is its one-parameter form. The friction level is
 //!   Fc = −c / B(1) volts of equivalent input (torque −Fc·sgn(ω) at the input).
 //!
 //! Both are read in volts of equivalent input by [`crate::identify::FrictionEstimate`].
@@ -69,40 +71,47 @@ pub enum FrictionTerm {
     None,
     /// A constant term: the Coulomb friction of one-way rotation (label suffix `o`).
     Offset,
-    /// c·sgn(Δy(k−1)) with the rest dead band: Coulomb friction that reverses with the
-    /// velocity (label suffix `c`).
+    /// c·½(sgn Δy(k) + sgn Δy(k−1)) with the rest dead band: Coulomb friction that reverses
+    /// with the velocity (label suffix `c`).
     Coulomb,
 }
 
 impl FrictionTerm {
     /// The regression column w(k) for `output` (counts), k = 0 … N−1 (module doc); `None`
-    /// without a term. w(0) = 0 for the Coulomb term (no Δy(−1)); rows start at k ≥ 2.
+    /// without a term. w(0) = w(1) = 0 for the Coulomb term; its rows start at k ≥ 2.
     ///
     /// ```
     /// use servolab::identify::FrictionTerm;
+    /// // σ = [·, +1, 0 (rest), −1, 0 (within the dead band)]
     /// let w = FrictionTerm::Coulomb.regressor(&[0.0, 5.0, 5.0, 2.0, 2.5]).unwrap();
-    /// assert_eq!(w, [0.0, 0.0, 1.0, 0.0, -1.0]);
+    /// assert_eq!(w, [0.0, 0.0, 0.5, -0.5, -0.5]);
     /// assert_eq!(FrictionTerm::Offset.regressor(&[0.0, 1.0]).unwrap(), [1.0, 1.0]);
     /// ```
     pub fn regressor(self, output: &[f64]) -> Option<Vec<f64>> {
         match self {
             FrictionTerm::None => None,
             FrictionTerm::Offset => Some(vec![1.0; output.len()]),
-            FrictionTerm::Coulomb => Some(
-                (0..output.len())
-                    .map(|k| {
-                        if k < 2 {
-                            return 0.0;
-                        }
-                        let dy = output[k - 1] - output[k - 2];
-                        if dy.abs() <= REST_DEAD_BAND_COUNTS {
-                            0.0
-                        } else {
-                            dy.signum()
-                        }
-                    })
-                    .collect(),
-            ),
+            FrictionTerm::Coulomb => {
+                let sign = |j: usize| {
+                    let dy = output[j] - output[j - 1];
+                    if dy.abs() <= REST_DEAD_BAND_COUNTS {
+                        0.0
+                    } else {
+                        dy.signum()
+                    }
+                };
+                Some(
+                    (0..output.len())
+                        .map(|k| {
+                            if k < 2 {
+                                0.0
+                            } else {
+                                0.5 * (sign(k) + sign(k - 1))
+                            }
+                        })
+                        .collect(),
+                )
+            }
         }
     }
 
@@ -111,7 +120,7 @@ impl FrictionTerm {
         match self {
             FrictionTerm::None => None,
             FrictionTerm::Offset => Some("1"),
-            FrictionTerm::Coulomb => Some("sgn(Δy(k-1))"),
+            FrictionTerm::Coulomb => Some("sgn(Δy)"),
         }
     }
 
@@ -302,7 +311,7 @@ impl ModelStructure {
         let friction = match self.friction {
             FrictionTerm::None => "",
             FrictionTerm::Offset => ", with a constant (offset) term",
-            FrictionTerm::Coulomb => ", with a Coulomb term sgn(Δy(k-1))",
+            FrictionTerm::Coulomb => ", with a Coulomb term ½(sgn Δy(k) + sgn Δy(k-1))",
         };
         format!(
             "order {}, {variant}, {} input term{} from u(k-{}){friction}",

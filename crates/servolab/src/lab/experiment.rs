@@ -20,6 +20,26 @@
 //! the input), which is what an identification from such data must cope with.
 //! (The beam turns continuously during these runs: the bumpers matter only in the evaluation.)
 //!
+//! **Other experiment kinds** ([`ExperimentKind`]), each writing the same three experiments
+//! (same names, same 13 MAT variables) and recording the travel it used in the sidecar:
+//!
+//! - [`ExperimentKind::ZeroMean`]: `binary` is a zero-mean ±1 V random binary sequence and
+//!   `normal` 0.5 V·N(0, 1) clipped to ±1.5 V, each around a slow bias 0.6 V·sin(2π t / 10 s),
+//!   so the velocity reverses (a few times per record) and friction acts as −Fc·sgn(ω) with
+//!   sticking near rest; `step` stays the brief's 1.5 V step (the velocity gain's check);
+//! - [`ExperimentKind::ClosedLoop`]: the beam is held at 0 by a low-gain PD,
+//!   u(k) = K (e(k) + b e(k−1)), e = −y, K = [`HOLD_PD_GAIN_V_PER_COUNT`] + Kd, with the test
+//!   signal added to its command: the zero-mean binary and normal sequences above (without the
+//!   bias) times [`CLOSED_LOOP_TEST_SCALE`] (2) and a 1.5 V step. u(k) is the whole command sent (PD plus test signal), clipped to
+//!   ±4 V. The beam stays well inside its bumpers (±1500 counts): the PD's stiffness turns the
+//!   ±2 V test signal and the 1.5 V step into several hundred counts. `servolab identify` treats these data
+//!   by the **direct method** (u and y as measured, as for open-loop data). The feedback
+//!   correlates u with the noise only at the encoder's quantization level (±½ count), but the
+//!   output-error criterion of an integrating plant simulated open loop over a record that
+//!   feedback keeps near 0 is poorly determined: on the default rig (seed 0) no model of the
+//!   table reaches the open-loop data's accuracy. An indirect fit (the closed loop from the
+//!   test signal, then G from the known PD) is the remedy, and is not implemented yet.
+//!
 //! **Randomness** is ChaCha8 seeded with the seed on stream 0 ([`SIGNAL_STREAM`]): the binary
 //! sequence is drawn first, then the normal one (`rand_distr::StandardNormal`). Parameter
 //! variation uses stream 1 of the same seed ([`crate::lab::rig::VARIATION_STREAM`]), so the
@@ -47,7 +67,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::{Experiment, ExperimentSet, MIN_SAMPLES};
 use crate::error::{Error, Result};
-use crate::lab::dynamics::simulate_open_loop;
+use crate::lab::dynamics::{Rig, simulate_open_loop};
 use crate::lab::rig::RigParameters;
 
 /// The ChaCha stream the experiment signals are drawn from.
@@ -57,6 +77,156 @@ pub const SIGNAL_STREAM: u64 = 0;
 pub const SIDECAR_FORMAT: &str = "servolab-rig-experiment";
 /// The sidecar version this build writes.
 pub const SIDECAR_VERSION: u32 = 1;
+
+/// Which identification experiments to run on the rig (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ExperimentKind {
+    /// The brief's biased signals (one-way rotation).
+    #[default]
+    Brief,
+    /// Zero-mean signals around a slow bias: the velocity reverses.
+    ZeroMean,
+    /// A low-gain PD holds the beam; the test signals are added to its command.
+    ClosedLoop,
+}
+
+/// Proportional gain of the closed-loop experiment's holding PD, V per count.
+pub const HOLD_PD_GAIN_V_PER_COUNT: f64 = 0.002;
+/// Derivative gain of the holding PD, V per count of change per sample (ζ ≈ 0.6 on G1).
+pub const HOLD_PD_DERIVATIVE_V_PER_COUNT: f64 = 0.015;
+/// The closed-loop experiment adds the zero-mean test signals times this.
+pub const CLOSED_LOOP_TEST_SCALE: f64 = 2.0;
+/// Amplitude of the zero-mean random binary sequence, V.
+pub const ZERO_MEAN_BINARY_V: f64 = 1.0;
+/// Standard deviation of the zero-mean normal sequence, V (clipped at ±3σ).
+pub const ZERO_MEAN_NORMAL_STD_V: f64 = 0.5;
+/// Amplitude of the slow bias of the zero-mean kind, V.
+pub const SLOW_BIAS_V: f64 = 0.6;
+/// Period of the slow bias, s.
+pub const SLOW_BIAS_PERIOD_S: f64 = 10.0;
+/// The command limit of the closed-loop experiment, ± V (the brief's).
+pub const CLOSED_LOOP_COMMAND_LIMIT_V: f64 = 4.0;
+
+/// The zero-mean test signals (binary, normal) for `seed`, without bias, V.
+fn zero_mean_signals(samples: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(SIGNAL_STREAM);
+    let binary = (0..samples)
+        .map(|_| {
+            if rng.random_bool(0.5) {
+                ZERO_MEAN_BINARY_V
+            } else {
+                -ZERO_MEAN_BINARY_V
+            }
+        })
+        .collect();
+    let limit = 3.0 * ZERO_MEAN_NORMAL_STD_V;
+    let normal = (0..samples)
+        .map(|_| {
+            let z: f64 = rng.sample(StandardNormal);
+            (ZERO_MEAN_NORMAL_STD_V * z).clamp(-limit, limit)
+        })
+        .collect();
+    (binary, normal)
+}
+
+/// The beam held at 0 by the PD of the module doc, with `test_v` added to its command: the
+/// commands sent and the encoder readings.
+fn run_closed_loop(rig: &RigParameters, test_v: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mut plant = Rig::new(rig)?;
+    let (kp, kd) = (HOLD_PD_GAIN_V_PER_COUNT, HOLD_PD_DERIVATIVE_V_PER_COUNT);
+    let mut previous_error = 0.0;
+    let mut u = Vec::with_capacity(test_v.len());
+    let mut y = Vec::with_capacity(test_v.len());
+    for &s in test_v {
+        let counts = plant.encoder_counts();
+        let error = -counts;
+        let command = (kp * error + kd * (error - previous_error) + s)
+            .clamp(-CLOSED_LOOP_COMMAND_LIMIT_V, CLOSED_LOOP_COMMAND_LIMIT_V);
+        previous_error = error;
+        plant.advance(command)?;
+        u.push(command);
+        y.push(counts);
+    }
+    Ok((u, y))
+}
+
+/// The three experiments of `kind` (the brief's with `design`) on `rig` with `seed`.
+pub fn run_experiments_of(
+    kind: ExperimentKind,
+    rig: &RigParameters,
+    design: &ExperimentDesign,
+    seed: u64,
+) -> Result<ExperimentSet> {
+    if kind == ExperimentKind::Brief {
+        return run_experiments(rig, design, seed);
+    }
+    design.validate()?;
+    let n = design.samples;
+    let t = rig.timing.sample_time_s;
+    let (binary, normal) = zero_mean_signals(n, seed);
+    let step = vec![design.step_v; n];
+    let k: Vec<f64> = (0..n).map(|k| k as f64).collect();
+    let time: Vec<f64> = k.iter().map(|k| k * t).collect();
+    let bias: Vec<f64> = time
+        .iter()
+        .map(|t| SLOW_BIAS_V * (2.0 * std::f64::consts::PI * t / SLOW_BIAS_PERIOD_S).sin())
+        .collect();
+    let mut experiments = Vec::with_capacity(3);
+    for (name, signal) in [("binary", binary), ("normal", normal), ("step", step)] {
+        let (input, output) = match kind {
+            ExperimentKind::ClosedLoop => {
+                let scale = if name == "step" {
+                    1.0
+                } else {
+                    CLOSED_LOOP_TEST_SCALE
+                };
+                let test: Vec<f64> = signal.iter().map(|s| scale * s).collect();
+                run_closed_loop(rig, &test)?
+            }
+            _ if name == "step" => {
+                let y = simulate_open_loop(rig, &signal)?;
+                (signal, y)
+            }
+            _ => {
+                let u: Vec<f64> = signal.iter().zip(&bias).map(|(s, b)| s + b).collect();
+                let y = simulate_open_loop(rig, &u)?;
+                (u, y)
+            }
+        };
+        experiments.push(Experiment::new(
+            name,
+            k.clone(),
+            time.clone(),
+            input,
+            output,
+            t,
+        )?);
+    }
+    ExperimentSet::new(t, experiments)
+}
+
+/// The largest |y| of each experiment of `set`, counts: the travel it used.
+pub fn travel_counts(set: &ExperimentSet) -> Vec<ExperimentTravel> {
+    set.experiments()
+        .iter()
+        .map(|e| ExperimentTravel {
+            experiment: e.name().to_string(),
+            max_abs_counts: e.output_counts().iter().fold(0.0, |m, y| m.max(y.abs())),
+        })
+        .collect()
+}
+
+/// The travel an experiment used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentTravel {
+    /// The experiment.
+    pub experiment: String,
+    /// The largest |y| from the start, counts.
+    pub max_abs_counts: f64,
+}
 
 /// The inputs of the three experiments.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -213,6 +383,12 @@ pub struct ExperimentSidecar {
     pub design: ExperimentDesign,
     /// The rig the experiments ran on (after variation).
     pub rig: RigParameters,
+    /// Which experiments were run.
+    #[serde(default)]
+    pub kind: ExperimentKind,
+    /// The travel each experiment used.
+    #[serde(default)]
+    pub travel: Vec<ExperimentTravel>,
 }
 
 impl ExperimentSidecar {
@@ -267,9 +443,20 @@ pub fn run_lab_experiments(
     seed: u64,
     variation_fraction: f64,
 ) -> Result<LabExperiments> {
+    run_lab_experiments_of(ExperimentKind::Brief, base, seed, variation_fraction)
+}
+
+/// [`run_lab_experiments`] for any [`ExperimentKind`].
+pub fn run_lab_experiments_of(
+    kind: ExperimentKind,
+    base: &RigParameters,
+    seed: u64,
+    variation_fraction: f64,
+) -> Result<LabExperiments> {
     let rig = base.vary(variation_fraction, seed)?;
     let design = ExperimentDesign::default();
-    let set = run_experiments(&rig, &design, seed)?;
+    let set = run_experiments_of(kind, &rig, &design, seed)?;
+    let travel = travel_counts(&set);
     Ok(LabExperiments {
         set,
         sidecar: ExperimentSidecar {
@@ -280,6 +467,8 @@ pub fn run_lab_experiments(
             variation_fraction,
             design,
             rig,
+            kind,
+            travel,
         },
     })
 }
