@@ -168,3 +168,28 @@ fn friction_free_data_give_a_zero_offset_within_its_uncertainty() {
     assert!(v.abs() < 2.576 * sd, "{v} ± {sd}");
     assert_eq!(id.friction.significant, Some(false));
 }
+
+#[test]
+fn varied_rigs_read_back_their_own_velocity_gain() {
+    // Acceptance: vary = 0.2, seeds 1–10: no real zero above 1; K within 3 % of the varied rig's.
+    for seed in 1..=10 {
+        let rig = RigParameters::default().vary(0.2, seed).unwrap();
+        let set = run_experiments(&rig, &ExperimentDesign::default(), seed).unwrap();
+        let id = identify(&set, &IdentifyOptions::default()).unwrap();
+        let m = id.recommended();
+        let tau = m.reading.time_constant_s.unwrap();
+        let k = m.reading.velocity_gain_counts_per_s_per_v.unwrap() / tau;
+        assert!(
+            (k / true_k(&rig) - 1.0).abs() < 0.03,
+            "seed {seed}: {} K = {k}, rig {}",
+            m.label,
+            true_k(&rig)
+        );
+        assert!(
+            m.zeros_z.iter().all(|z| z.im != 0.0 || z.re <= 1.0),
+            "seed {seed}: {} zeros {:?}",
+            m.label,
+            m.zeros_z
+        );
+    }
+}

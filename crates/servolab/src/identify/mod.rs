@@ -445,6 +445,13 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         .into_iter()
         .map(|fit| analyze(fit, set, &segments, &validation_names, basis, settings))
         .collect::<Result<_>>()?;
+    {
+        let mut checks: Vec<_> = models
+            .iter_mut()
+            .map(|m| (m.zeros_z.as_slice(), m.score_pct, &mut m.physical))
+            .collect();
+        select::demote_unneeded_zeros(&mut checks, options.rule.tolerance_pct);
+    }
     let candidates: Vec<Candidate> = models
         .iter()
         .map(|m| Candidate {

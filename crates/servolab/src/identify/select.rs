@@ -26,9 +26,12 @@
 //! - the DC velocity gain K is finite and non-zero;
 //! - no **real zero above z = 1** unless the data insist: a real zero z₀ > 1 is not physical for
 //!   this plant (DOMAIN.md; it is what unmodelled one-way friction leaves in a linear fit), so
-//!   it disqualifies unless z₀ − [`ZERO_CONFIDENCE_Z`]·σ(z₀) > 1, i.e. the zero is above 1 at
-//!   99 % confidence. σ(z₀) is the delta method's: ∂z₀/∂bⱼ = −z₀^(nb−j) / B'(z₀) on the
-//!   numerator B(z) = b₁ z^(nb−1) + … + b_nb, with the b covariance of the fit;
+//!   it disqualifies unless the data insist, which takes both: the zero is above 1 at 99 %
+//!   confidence, z₀ − [`ZERO_CONFIDENCE_Z`]·σ(z₀) > 1 (σ(z₀) by the delta method:
+//!   ∂z₀/∂bⱼ = −z₀^(nb−j) / B'(z₀) on B(z) = b₁ z^(nb−1) + … + b_nb with the fit's b
+//!   covariance), and the model scores more than the rule's tolerance above every sensible
+//!   model without such a zero ([`demote_unneeded_zeros`]): a precise zero of a model with
+//!   the wrong structure is precise, not needed;
 //! - the velocity gain is **consistent with the step experiment**: where a validation
 //!   experiment is a step, the model's final velocity (friction term included) is within
 //!   [`STEP_VELOCITY_TOLERANCE_PCT`] (5 %) of the measured one.
@@ -340,6 +343,47 @@ pub fn check_zeros_and_step(
         ));
     }
     check.sensible = check.reasons.is_empty();
+}
+
+/// The real zeros above 1 of `zeros`.
+pub fn real_zeros_above_one(zeros: &[Complex64]) -> Vec<f64> {
+    zeros
+        .iter()
+        .filter(|z| z.im == 0.0 && z.re > 1.0)
+        .map(|z| z.re)
+        .collect()
+}
+
+/// The second half of the zero test (module doc): sensible models with a real zero above 1
+/// stay sensible only if they score more than `tolerance_pct` above the best sensible model
+/// without one. `models` are (zeros, score, check) of every model of the table.
+pub fn demote_unneeded_zeros(
+    models: &mut [(&[Complex64], Option<f64>, &mut PhysicalCheck)],
+    tolerance_pct: f64,
+) {
+    let best_without = models
+        .iter()
+        .filter(|(z, _, c)| c.sensible && real_zeros_above_one(z).is_empty())
+        .filter_map(|(_, s, _)| *s)
+        .max_by(f64::total_cmp);
+    let Some(best) = best_without else {
+        return;
+    };
+    for (zeros, score, check) in models.iter_mut() {
+        let above = real_zeros_above_one(zeros);
+        if !check.sensible || above.is_empty() {
+            continue;
+        }
+        if score.is_none_or(|s| s <= best + tolerance_pct) {
+            check.reasons.push(format!(
+                "real zero at z = {:.4} above 1 (not physical for this plant): a model without \
+                 it scores within {tolerance_pct} points ({best:.2} %), so the data do not \
+                 insist on it",
+                above[0]
+            ));
+            check.sensible = false;
+        }
+    }
 }
 
 /// σ of the real root `z0` of b₁ z^(nb−1) + … + b_nb by the delta method (b's covariance is the
