@@ -236,8 +236,7 @@ fn residual_tests_separate_right_and_wrong_orders() {
     };
     let right = fit_arx(&seg, &ModelStructure::free(2), T).unwrap();
     let v = validate(
-        &right.plant,
-        Method::Arx,
+        &right,
         &val_seg,
         servolab::identify::Role::Validation,
         settings,
@@ -252,8 +251,7 @@ fn residual_tests_separate_right_and_wrong_orders() {
     );
     let wrong = fit_arx(&seg, &ModelStructure::free(1), T).unwrap();
     let v = validate(
-        &wrong.plant,
-        Method::Arx,
+        &wrong,
         &val_seg,
         servolab::identify::Role::Validation,
         settings,
@@ -275,20 +273,17 @@ fn validating_a_biproper_plant_is_an_error() {
         residual_lags: 5,
         keep_traces: false,
     };
-    let err = validate(
-        &biproper,
-        Method::Arx,
-        &seg,
-        servolab::identify::Role::Validation,
-        settings,
-    )
-    .unwrap_err();
+    // Any fitted model, with its G(z) replaced by the biproper one.
+    let mut fit = fit_arx(&[seg], &ModelStructure::free(1), T).unwrap();
+    fit.plant = biproper;
+    let err = validate(&fit, &seg, servolab::identify::Role::Validation, settings).unwrap_err();
     assert!(matches!(err, Error::NotStrictlyProper { .. }), "{err}");
 }
 
 /// Rig-like data (integrator, 2.5 s lag, 7.5 Hz mode, Coulomb friction, integer counts): for
-/// three seeds the recommended model is chosen by the rule and has a pole within 0.01 of z = 1,
-/// and the order-4 imposed model finds the mode. Run with `--nocapture` to see the tables.
+/// three seeds the velocity reverses (a Coulomb term), no model passes the step check (said so),
+/// the best-scoring one has a pole within 0.01 of z = 1, and the order-4 imposed model finds the
+/// mode. Run with `--nocapture` to see the tables.
 #[test]
 fn rig_like_data_recommends_a_model_with_the_integrator() {
     for seed in 1..=3 {
@@ -314,14 +309,27 @@ fn rig_like_data_recommends_a_model_with_the_integrator() {
                 }
             );
         }
-        assert_eq!(id.recommendation.basis, RecommendationBasis::Rule);
+        // These ±1 V zero-mean records stick and slip all the time (floor encoder): no linear
+        // model, with or without its Coulomb term, reproduces the 1.5 V step's final velocity
+        // within 5 %, so the rule says no model makes physical sense (and why, per model).
+        assert_eq!(id.friction.term, servolab::identify::FrictionTerm::Coulomb);
+        assert_eq!(
+            id.recommendation.basis,
+            RecommendationBasis::NoSensibleModel
+        );
+        assert!(id.models.iter().all(|m| {
+            m.physical
+                .reasons
+                .iter()
+                .any(|r| r.contains("final step velocity"))
+        }));
         let chosen = id.recommended();
         assert!(
             chosen.poles_z.iter().any(|p| (p - 1.0).norm() < 0.01),
             "seed {seed}: {:?}",
             chosen.poles_z
         );
-        let arx4i = id.model("arx4i").unwrap();
+        let arx4i = id.model("arx4ic").unwrap();
         let mode = arx4i.reading.modes.first().expect("a mode");
         assert!((mode.natural_frequency_hz - 7.5).abs() < 0.25, "{mode:?}");
         assert!(
