@@ -171,11 +171,14 @@ fn json_output_holds_the_table_and_the_choice() {
             "--json",
         ])
         .args(["--choose", "oe3i", "--integrator", "--experiment", "normal"])
+        .args(["--friction", "none"])
         .assert()
         .success();
     let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
     let id = &v["identification"];
     assert_eq!(id["recommendation"]["label"], "oe3i");
+    assert_eq!(id["friction"]["term"], "none");
+    assert!(id["friction"]["coulomb_v"].is_null());
     assert_eq!(id["recommendation"]["basis"], "user_choice");
     assert_eq!(id["table"].as_array().unwrap().len(), 4);
     assert_eq!(id["estimation_experiments"][0], "normal");
