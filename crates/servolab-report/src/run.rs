@@ -168,6 +168,8 @@ fn selection_section(r: &RunResult) -> Result<Section> {
             id.tolerance_pct,
             id.recommendation.explanation
         )),
+        // The identification in words, computed by servolab::identify::explain.
+        Block::Paragraph(id.explanation.join(" ")),
         Block::Table(Table {
             header: header.iter().map(|h| h.to_string()).collect(),
             rows,

@@ -220,7 +220,7 @@ mod tests {
         assert_eq!(resolve(FrictionChoice::Auto, &m).0, FrictionTerm::Offset);
         // Up 20 samples, down 19: reverses.
         let updown: Vec<f64> = (0..40)
-            .map(|k| 10.0 * (20 - (k as i32 - 20).abs()) as f64)
+            .map(|k: i32| 10.0 * f64::from(20 - (k - 20).abs()))
             .collect();
         let m = MotionSummary::of(&[seg(&u, &updown)]);
         assert!(m.reverses());

@@ -19,6 +19,11 @@
 //! For the recommended structure the fit is also repeated on each other experiment and validated
 //! on the rest ("the other ways round", [`CrossFit`]).
 //!
+//! Every model carries the friction term the data need ([`FrictionChoice::Auto`], see
+//! [`mod@friction`]): a constant offset for one-way rotation, a Coulomb term when the velocity
+//! reverses; the friction found is [`Identification::friction`], the model carrying the beam
+//! mode [`Identification::mode_model`], and [`explain()`] puts it all in sentences.
+//!
 //! The result, [`Identification`], is plain data: the table, every model with its validation
 //! traces (per [`Traces`]), and the measured signals, enough for a report to plot without
 //! recomputing anything. [`Identification::model_file`] turns the recommended model into a
@@ -66,8 +71,8 @@ pub use model::{Criteria, FittedModel, FrictionEstimate, OeStop, Refinement};
 pub use oe::{OeOptions, refine_output_error};
 pub use reading::{ContinuousReading, Mode, read_continuous};
 pub use select::{
-    Candidate, ModelWarning, PhysicalCheck, RULE, Recommendation, RecommendationBasis,
-    SelectionRule, format_complex, physical_check, recommend,
+    Candidate, MODE_DAMPING_LIMIT, ModelWarning, PhysicalCheck, RULE, Recommendation,
+    RecommendationBasis, SelectionRule, format_complex, physical_check, recommend,
 };
 pub use structure::{
     DataSelection, FrictionTerm, ImposedInputTerms, MAX_ORDER, Method, ModelStructure,
@@ -347,7 +352,7 @@ pub struct Identification {
     pub friction: FrictionFinding,
     /// The model that carries the beam mode, when the data show one ([`Identification::mode_model`]).
     pub mode_model_label: Option<String>,
-    /// The identification in sentences for a report ([`explain`]).
+    /// The identification in sentences for a report ([`explain()`]).
     pub explanation: Vec<String>,
 }
 
@@ -445,23 +450,7 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         .into_iter()
         .map(|fit| analyze(fit, set, &segments, &validation_names, basis, settings))
         .collect::<Result<_>>()?;
-    {
-        let mut checks: Vec<_> = models
-            .iter_mut()
-            .map(|m| (m.zeros_z.as_slice(), m.score_pct, &mut m.physical))
-            .collect();
-        select::demote_unneeded_zeros(&mut checks, options.rule.tolerance_pct);
-    }
-    let candidates: Vec<Candidate> = models
-        .iter()
-        .map(|m| Candidate {
-            label: m.label.clone(),
-            order: m.fit.structure.order,
-            score_pct: m.score_pct,
-            sensible: m.physical.sensible,
-        })
-        .collect();
-    let recommendation = recommend(&candidates, &options.rule, options.choice.as_deref())?;
+    let recommendation = recommend_among(&mut models, options)?;
     if options.traces == Traces::Recommended {
         for m in models
             .iter_mut()
@@ -485,7 +474,7 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         CrossValidation::Off => Vec::new(),
     };
     let friction = FrictionFinding::new(term, friction_reason, motion, &chosen.fit, &segments);
-    let mode_model = find_mode_model(&models);
+    let mode_model = select::find_mode_model(&models);
     let mut id = Identification {
         sample_time_s: t,
         estimation: describe_segments(&segments),
@@ -515,25 +504,28 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
     Ok(id)
 }
 
-/// A mode with a damping ratio at or below this is "lightly damped": a structural resonance.
-pub const MODE_DAMPING_LIMIT: f64 = 0.2;
-
-fn find_mode_model(models: &[IdentifiedModel]) -> Option<String> {
-    models
+/// The zero test's second half ([`select::demote_unneeded_zeros`]), then the rule.
+fn recommend_among(
+    models: &mut [IdentifiedModel],
+    options: &IdentifyOptions,
+) -> Result<Recommendation> {
+    {
+        let mut checks: Vec<_> = models
+            .iter_mut()
+            .map(|m| (m.zeros_z.as_slice(), m.score_pct, &mut m.physical))
+            .collect();
+        select::demote_unneeded_zeros(&mut checks, options.rule.tolerance_pct);
+    }
+    let candidates: Vec<Candidate> = models
         .iter()
-        .filter(|m| m.physical.sensible)
-        .filter(|m| {
-            m.reading
-                .modes
-                .iter()
-                .any(|mode| mode.damping_ratio > 0.0 && mode.damping_ratio <= MODE_DAMPING_LIMIT)
+        .map(|m| Candidate {
+            label: m.label.clone(),
+            order: m.fit.structure.order,
+            score_pct: m.score_pct,
+            sensible: m.physical.sensible,
         })
-        .max_by(|a, b| {
-            a.score_pct
-                .unwrap_or(f64::MIN)
-                .total_cmp(&b.score_pct.unwrap_or(f64::MIN))
-        })
-        .map(|m| m.label.clone())
+        .collect();
+    recommend(&candidates, &options.rule, options.choice.as_deref())
 }
 
 /// The structures of the table: for each order, free then imposed, each with `friction`.

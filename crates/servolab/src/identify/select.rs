@@ -408,6 +408,28 @@ pub fn real_zero_std_dev(b: &[f64], covariance: &[Vec<f64>], na: usize, z0: f64)
     (var.is_finite() && var >= 0.0).then(|| var.sqrt())
 }
 
+/// A mode with a damping ratio at or below this is "lightly damped": a structural resonance.
+pub const MODE_DAMPING_LIMIT: f64 = 0.2;
+
+/// The label of the best-scoring sensible model with a lightly damped mode, if any.
+pub fn find_mode_model(models: &[crate::identify::IdentifiedModel]) -> Option<String> {
+    models
+        .iter()
+        .filter(|m| m.physical.sensible)
+        .filter(|m| {
+            m.reading
+                .modes
+                .iter()
+                .any(|mode| mode.damping_ratio > 0.0 && mode.damping_ratio <= MODE_DAMPING_LIMIT)
+        })
+        .max_by(|a, b| {
+            a.score_pct
+                .unwrap_or(f64::MIN)
+                .total_cmp(&b.score_pct.unwrap_or(f64::MIN))
+        })
+        .map(|m| m.label.clone())
+}
+
 /// The tunable part of the rule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SelectionRule {
