@@ -69,8 +69,9 @@ pub enum Command {
 #[derive(Debug, Subcommand)]
 pub enum LabCommand {
     /// Run the seed's identification experiments on the rig (random binary, random normal, a
-    /// 1.5 V step; 501 samples each) and write them as a MAT-file, with the rig's parameters in
-    /// a sidecar JSON file beside it (data.mat -> data.rig.json), never in the data.
+    /// 1.5 V step; 501 samples each; or --input zero-mean / closed-loop) and write them as a
+    /// MAT-file, with the rig's parameters and the travel used in a sidecar JSON file beside
+    /// it (data.mat -> data.rig.json), never in the data.
     Experiment(LabExperimentArgs),
     /// Evaluate a controller on the rig over the reference trajectory: RMS error, peak |u|,
     /// saturation, chatter, and whether the beam hit the bumpers.
@@ -108,6 +109,22 @@ pub struct LabExperimentArgs {
     /// Replace the output files if they exist.
     #[arg(long)]
     pub force: bool,
+    /// The experiments' inputs: the brief's biased signals (one-way rotation), zero-mean
+    /// signals around a slow bias (the velocity reverses), or closed loop (a low-gain PD holds
+    /// the beam; the test signals are added to its command).
+    #[arg(long, value_enum, default_value = "brief")]
+    pub input: ExperimentInputArg,
+}
+
+/// The inputs of `servolab lab experiment`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExperimentInputArg {
+    /// Random binary 0.5/3.5 V, random normal around 2 V, a 1.5 V step.
+    Brief,
+    /// ±1 V random binary and 0.5 V normal around 0.6 V·sin(2πt/10 s), the 1.5 V step.
+    ZeroMean,
+    /// A PD holds the beam at 0; the zero-mean signals and a 1.5 V step added to its command.
+    ClosedLoop,
 }
 
 /// Arguments of `servolab lab evaluate`.
@@ -367,6 +384,19 @@ pub enum InputTermsChoice {
     OrderMinusOne,
 }
 
+/// The friction term of `servolab identify`'s models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FrictionArg {
+    /// What the data need.
+    Auto,
+    /// A constant term (one-way rotation).
+    Offset,
+    /// c·sgn(velocity) (mean of the last two samples' signs), rest within 1 count per sample.
+    Coulomb,
+    /// No friction term.
+    None,
+}
+
 /// Arguments of `servolab identify`.
 #[derive(Debug, Args)]
 #[command(after_long_help = IDENTIFY_HELP)]
@@ -398,6 +428,10 @@ pub struct IdentifyArgs {
     /// Skip the output-error refinement (ARX only).
     #[arg(long)]
     pub no_oe: bool,
+    /// The friction term every model carries: auto (what the data need: offset when the beam
+    /// turns one way, coulomb when the velocity reverses), offset, coulomb or none.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub friction: FrictionArg,
     /// The rule's tolerance: how many fit points below the best a candidate may be.
     #[arg(long, default_value_t = 2.0)]
     pub tolerance_pct: f64,
@@ -423,11 +457,14 @@ The recommendation rule: each model's score is its mean velocity fit % in the di
 comparison on the validation experiments (those not used for estimation). Among the models
 whose poles and zeros make physical sense (a real pole within 0.01 of z = 1, every other pole
 inside the unit circle, no real pole below -0.1, no pole-zero pair closer than 0.02, a finite
-non-zero velocity gain) and whose score is within --tolerance-pct of the best score among
+non-zero velocity gain, no spurious real zero above 1, the step's velocity) and whose score is within --tolerance-pct of the best score among
 them, the lowest order wins; among equal orders, the highest score. --choose overrides it.
 
 Labels: arx<n> free ARX, arx<n>i integrator imposed, oe<n>/oe<n>i their output-error
-refinements (b<m> is appended for m input terms other than n, k<d> for a delay other than 1).
+refinements (b<m> is appended for m input terms other than n, k<d> for a delay other than 1,
+o for an offset term and c for a Coulomb term: oe2io). A real zero above z = 1 disqualifies a
+model unless it is above 1 at 99 % confidence, and a model whose final step velocity is more
+than 5 % off the measured one is not sensible.
 
 The model file written with -o is JSON (format \"servolab-model\", version 1) and is accepted
 by `servolab simulate --model FILE` and wherever a command takes --model.

@@ -160,6 +160,8 @@ pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<
             format::number(id.tolerance_pct, 3),
             id.recommendation.explanation
         )),
+        // The identification in words, computed by servolab::identify::explain.
+        Block::Paragraph(id.explanation.join(" ")),
         Block::Table(order_table(id)),
     ];
     let plot = fit_by_order_plot(id);

@@ -23,10 +23,22 @@
 //!   is positive, so a clearly negative real pole has no continuous-time meaning;
 //! - no pole and zero are within [`CANCELLATION_DISTANCE`] (0.02) of each other: such a pair does
 //!   nothing but fit noise, so the order is too high;
-//! - the DC velocity gain K is finite and non-zero.
+//! - the DC velocity gain K is finite and non-zero;
+//! - no **real zero above z = 1** unless the data insist: a real zero z₀ > 1 is not physical for
+//!   this plant (DOMAIN.md; it is what unmodelled one-way friction leaves in a linear fit), so
+//!   it disqualifies unless the data insist, which takes both: the zero is above 1 at 99 %
+//!   confidence, z₀ − [`ZERO_CONFIDENCE_Z`]·σ(z₀) > 1 (σ(z₀) by the delta method:
+//!   ∂z₀/∂bⱼ = −z₀^(nb−j) / B'(z₀) on B(z) = b₁ z^(nb−1) + … + b_nb with the fit's b
+//!   covariance), and the model scores more than the rule's tolerance above every sensible
+//!   model without such a zero ([`demote_unneeded_zeros`]): a precise zero of a model with
+//!   the wrong structure is precise, not needed;
+//! - the velocity gain is **consistent with the step experiment**: where a validation
+//!   experiment is a step, the model's final velocity (friction term included) is within
+//!   [`STEP_VELOCITY_TOLERANCE_PCT`] (5 %) of the measured one.
 //!
-//! Zeros outside the unit circle are *not* disqualifying: the ZOH of the beam-mode model has one
-//! (relative degree 4 sampled at 25 Hz). They are warned about, since they limit a controller.
+//! Other zeros outside the unit circle are *not* disqualifying: the ZOH of the beam-mode model
+//! has a real one on the negative axis (relative degree 4 sampled at 25 Hz, about −7.6). They
+//! are warned about, since they limit a controller.
 
 use std::fmt;
 
@@ -34,9 +46,10 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::identify::arx::{Criteria, ILL_CONDITIONED};
-use crate::identify::oe::{OeStop, Refinement};
+use crate::identify::arx::ILL_CONDITIONED;
+use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement};
 use crate::identify::reading::ContinuousReading;
+use crate::identify::validate::{ExperimentValidation, Role};
 
 /// A pole within this distance of z = 1 is the integrator (the acceptance's 0.01).
 pub const INTEGRATOR_TOLERANCE: f64 = 0.01;
@@ -44,12 +57,18 @@ pub const INTEGRATOR_TOLERANCE: f64 = 0.01;
 pub const CANCELLATION_DISTANCE: f64 = 0.02;
 /// Real poles below the negative of this are not physical.
 pub const NEGATIVE_POLE_LIMIT: f64 = 0.1;
+/// A real zero above 1 is accepted only when it exceeds 1 by this many standard deviations (99 %).
+pub const ZERO_CONFIDENCE_Z: f64 = 2.575_829_303_548_901;
+/// The largest model-versus-measured final step velocity difference of a sensible model, %.
+pub const STEP_VELOCITY_TOLERANCE_PCT: f64 = 5.0;
 
 /// The recommendation rule, as printed with the table.
 pub const RULE: &str = "score = mean velocity fit % of the differentiated comparison on the \
     validation experiments; among the models whose poles and zeros make physical sense (a real \
     pole within 0.01 of z = 1, every other pole inside the unit circle, no real pole below -0.1, \
-    no pole-zero pair closer than 0.02, a finite non-zero velocity gain) and whose score is \
+    no pole-zero pair closer than 0.02, a finite non-zero velocity gain, no real zero above 1 \
+    unless it is above 1 at 99 % confidence, a final step velocity within 5 % of the measured \
+    one) and whose score is \
     within the tolerance of the best score among them, the lowest order wins; among equal \
     orders, the highest score";
 
@@ -291,6 +310,124 @@ pub fn physical_check(
         sensible: reasons.is_empty(),
         reasons,
     }
+}
+
+/// Adds the zero and step checks of the module doc to `check`.
+pub fn check_zeros_and_step(
+    check: &mut PhysicalCheck,
+    fit: &FittedModel,
+    zeros: &[Complex64],
+    validation: &[ExperimentValidation],
+) {
+    for z in zeros.iter().filter(|z| z.im == 0.0 && z.re > 1.0) {
+        let sigma = real_zero_std_dev(&fit.b, &fit.covariance, fit.a.len(), z.re);
+        let insisted = sigma.is_some_and(|s| z.re - ZERO_CONFIDENCE_Z * s > 1.0);
+        if !insisted {
+            check.reasons.push(format!(
+                "real zero at z = {:.4} above 1 (not physical for this plant; σ = {}: the data \
+                 do not insist on it)",
+                z.re,
+                sigma.map_or("n/a".into(), |s| format!("{s:.3}"))
+            ));
+        }
+    }
+    let step = validation
+        .iter()
+        .filter(|v| v.role == Role::Validation)
+        .filter_map(|v| v.step.as_ref())
+        .find_map(|s| s.final_velocity_error_pct);
+    if let Some(e) = step.filter(|e| e.abs() > STEP_VELOCITY_TOLERANCE_PCT) {
+        check.reasons.push(format!(
+            "final step velocity {e:+.1} % off the measured one (more than \
+             {STEP_VELOCITY_TOLERANCE_PCT} %): the velocity gain is not the step's"
+        ));
+    }
+    check.sensible = check.reasons.is_empty();
+}
+
+/// The real zeros above 1 of `zeros`.
+pub fn real_zeros_above_one(zeros: &[Complex64]) -> Vec<f64> {
+    zeros
+        .iter()
+        .filter(|z| z.im == 0.0 && z.re > 1.0)
+        .map(|z| z.re)
+        .collect()
+}
+
+/// The second half of the zero test (module doc): sensible models with a real zero above 1
+/// stay sensible only if they score more than `tolerance_pct` above the best sensible model
+/// without one. `models` are (zeros, score, check) of every model of the table.
+pub fn demote_unneeded_zeros(
+    models: &mut [(&[Complex64], Option<f64>, &mut PhysicalCheck)],
+    tolerance_pct: f64,
+) {
+    let best_without = models
+        .iter()
+        .filter(|(z, _, c)| c.sensible && real_zeros_above_one(z).is_empty())
+        .filter_map(|(_, s, _)| *s)
+        .max_by(f64::total_cmp);
+    let Some(best) = best_without else {
+        return;
+    };
+    for (zeros, score, check) in models.iter_mut() {
+        let above = real_zeros_above_one(zeros);
+        if !check.sensible || above.is_empty() {
+            continue;
+        }
+        if score.is_none_or(|s| s <= best + tolerance_pct) {
+            check.reasons.push(format!(
+                "real zero at z = {:.4} above 1 (not physical for this plant): a model without \
+                 it scores within {tolerance_pct} points ({best:.2} %), so the data do not \
+                 insist on it",
+                above[0]
+            ));
+            check.sensible = false;
+        }
+    }
+}
+
+/// σ of the real root `z0` of b₁ z^(nb−1) + … + b_nb by the delta method (b's covariance is the
+/// block after the `na` denominator terms of `covariance`).
+pub fn real_zero_std_dev(b: &[f64], covariance: &[Vec<f64>], na: usize, z0: f64) -> Option<f64> {
+    let nb = b.len();
+    let derivative: f64 = (0..nb.saturating_sub(1))
+        .map(|j| b[j] * (nb - 1 - j) as f64 * z0.powi((nb - 2 - j) as i32))
+        .sum();
+    if derivative == 0.0 || !derivative.is_finite() {
+        return None;
+    }
+    let g: Vec<f64> = (0..nb)
+        .map(|j| -z0.powi((nb - 1 - j) as i32) / derivative)
+        .collect();
+    let mut var = 0.0;
+    for i in 0..nb {
+        for j in 0..nb {
+            var += g[i] * g[j] * covariance.get(na + i)?.get(na + j)?;
+        }
+    }
+    (var.is_finite() && var >= 0.0).then(|| var.sqrt())
+}
+
+/// A mode with a damping ratio at or below this is "lightly damped": a structural resonance.
+pub const MODE_DAMPING_LIMIT: f64 = 0.2;
+
+/// The label of the best-scoring sensible model with a lightly damped mode, if any.
+pub fn find_mode_model(models: &[crate::identify::IdentifiedModel]) -> Option<String> {
+    models
+        .iter()
+        .filter(|m| m.physical.sensible)
+        .filter(|m| {
+            m.reading
+                .modes
+                .iter()
+                .any(|mode| mode.damping_ratio > 0.0 && mode.damping_ratio <= MODE_DAMPING_LIMIT)
+        })
+        .max_by(|a, b| {
+            a.score_pct
+                .unwrap_or(f64::MIN)
+                .total_cmp(&b.score_pct.unwrap_or(f64::MIN))
+        })
+        .map(|m| m.label.clone())
 }
 
 /// The tunable part of the rule.
