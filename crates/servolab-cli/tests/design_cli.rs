@@ -87,7 +87,7 @@ fn octave_runs_the_file(m: &Path) {
         );
         return;
     }
-    let file = servolab::design::files::MFile::read(m).unwrap();
+    let file = servolab::export::controller_files::MFile::read(m).unwrap();
     let script = format!(
         "run('{}'); printf('a=%.17g b=%.17g K=%.17g\\n', a, b, K);",
         m.display()

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use assert_cmd::Command;
 use servolab::controller::Controller;
-use servolab::design::files::MFile;
+use servolab::export::controller_files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::rig::RigParameters;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};

@@ -10,8 +10,8 @@ use assert_cmd::Command;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use servolab::data::{Experiment, ExperimentSet};
+use servolab::export::model_file::ModelFile;
 use servolab::lti::time_response::forced_response;
-use servolab::model_file::ModelFile;
 
 const T: f64 = 0.04;
 

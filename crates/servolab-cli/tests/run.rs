@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 use servolab::closed_loop::{LoopOptions, simulate_closed_loop};
-use servolab::design::files::MFile;
+use servolab::export::controller_files::MFile;
 use servolab::pipeline::{Quiet, RunConfig, run_pipeline};
 
 const CANDIDATES: &str = "16384";
@@ -353,6 +353,47 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         &out,
         "initials",
     );
+}
+
+/// Every file below `dir` (hidden ones too) with its bytes.
+fn contents_under(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    files_under(dir)
+        .into_iter()
+        .map(|p| {
+            let bytes = std::fs::read(dir.join(&p)).unwrap();
+            (p, bytes)
+        })
+        .collect()
+}
+
+/// The reproduction: a folder where `summary.json` should go, under a folder of an
+/// earlier run. The new run fails with a clear message, and every file is as it was.
+#[test]
+fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("P");
+    assert!(run_into(&out, &[]).status.success());
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    std::fs::create_dir_all(out.join("summary.json/x")).unwrap();
+    std::fs::write(out.join("summary.json/x/mine.txt"), b"mine").unwrap();
+    std::fs::write(out.join(".report.html.tmp-77"), b"a killed run's").unwrap();
+    let before = contents_under(&out);
+    let failed = run_into(&out, &["--seed", "1"]);
+    assert_eq!(failed.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&failed.stderr);
+    assert!(
+        err.contains("summary.json is a folder where servolab writes a file"),
+        "{err}"
+    );
+    assert_eq!(contents_under(&out), before);
+    // Once it is moved away the run works, keeps other files and drops the stale temporary.
+    std::fs::rename(out.join("summary.json"), dir.path().join("moved")).unwrap();
+    std::fs::write(out.join("notes.txt"), b"keep").unwrap();
+    assert!(run_into(&out, &["--seed", "1"]).status.success());
+    let mut expected = expected_files();
+    expected.push("notes.txt".into());
+    expected.sort();
+    assert_eq!(files_under(&out), expected);
 }
 
 #[test]

@@ -15,7 +15,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 pub enum Error {
     // ---- Polynomials and transfer functions -------------------------------------------------
     /// A coefficient, gain, pole or zero is NaN or infinite.
-    #[error("{what} contains a non-finite value ({value}); give finite numbers")]
+    #[error("{what} contains a non-finite value ({}); give finite numbers", compact(*value))]
     NonFinite {
         /// What was being built, e.g. "plant denominator".
         what: String,
@@ -56,7 +56,10 @@ pub enum Error {
     },
 
     /// The sample time is zero, negative or not finite.
-    #[error("sample time {sample_time_s} s is invalid; it must be a finite number above zero")]
+    #[error(
+        "sample time {} s is invalid; it must be a finite number above zero",
+        compact(*sample_time_s)
+    )]
     InvalidSampleTime {
         /// The rejected value.
         sample_time_s: f64,
@@ -64,8 +67,9 @@ pub enum Error {
 
     /// Two discrete systems with different sample times were combined.
     #[error(
-        "cannot combine discrete systems with sample times {left_s} s and {right_s} s; \
-         resample one of them first"
+        "cannot combine discrete systems with sample times {} s and {} s; resample one of \
+         them first",
+        compact(*left_s), compact(*right_s)
     )]
     SampleTimeMismatch {
         /// Sample time of the left operand.
@@ -108,7 +112,7 @@ pub enum Error {
     },
 
     /// A parameter outside its valid range (a generic range check).
-    #[error("{name} = {value} is out of range: {expected}")]
+    #[error("{name} = {} is out of range: {expected}", compact(*value))]
     OutOfRange {
         /// The parameter.
         name: String,
@@ -266,6 +270,55 @@ pub enum Error {
         path: std::path::PathBuf,
     },
 
+    /// Another run is writing into the same output folder.
+    #[error(
+        "another servolab run is writing into {} (it holds {}); wait for it to finish, or \
+         choose another output folder",
+        target.display(), lock.display()
+    )]
+    OutputLocked {
+        /// The output folder.
+        target: std::path::PathBuf,
+        /// The lock file beside it.
+        lock: std::path::PathBuf,
+    },
+
+    /// An output's place in the folder is taken by something servolab must not replace.
+    #[error("{} {reason}; nothing was written", path.display())]
+    OutputConflict {
+        /// The place.
+        path: std::path::PathBuf,
+        /// What is in the way and what to do.
+        reason: String,
+    },
+
+    /// A text value (a name, initials) that is not accepted.
+    #[error("{name} '{value}' is not accepted: {expected}")]
+    InvalidText {
+        /// What the value is for.
+        name: String,
+        /// The value.
+        value: String,
+        /// What is accepted.
+        expected: String,
+    },
+
+    /// A count (candidates, points, orders, samples) above the limit servolab works within.
+    #[error(
+        "{name} = {value} is over the limit of {limit}{}; give at most {limit}",
+        memory_note(*bytes_per_item, *limit)
+    )]
+    TooMany {
+        /// What is counted (the option's name).
+        name: String,
+        /// The count asked for.
+        value: u64,
+        /// The largest count accepted.
+        limit: u64,
+        /// The memory one item needs, bytes (0 when memory is not what limits it).
+        bytes_per_item: u64,
+    },
+
     /// A file of another kind was given (e.g. a design file where a model file is needed).
     #[error("expected a {expected} file but found {found}; check which file you passed")]
     WrongFileKind {
@@ -421,7 +474,10 @@ pub enum Error {
     },
 
     /// A search box with a bound that is not finite or a minimum above its maximum.
-    #[error("invalid bounds for {parameter}: [{min}, {max}]; give finite bounds with min ≤ max")]
+    #[error(
+        "invalid bounds for {parameter}: [{}, {}]; give finite bounds with min ≤ max",
+        compact(*min), compact(*max)
+    )]
     InvalidBounds {
         /// The parameter.
         parameter: String,
@@ -462,6 +518,39 @@ pub enum Error {
         /// What to try.
         advice: String,
     },
+}
+
+/// A number as an error message shows it: shortest round-trip digits for ordinary magnitudes,
+/// three significant digits in exponent form for absurd ones (`1e308` is not printed as 309
+/// digits).
+///
+/// ```
+/// use servolab::error::compact;
+/// assert_eq!(compact(0.04), "0.04");
+/// assert_eq!(compact(1e308), "1.000e308");
+/// assert_eq!(compact(-1e-300), "-1.000e-300");
+/// assert_eq!(compact(f64::NAN), "NaN");
+/// ```
+pub fn compact(value: f64) -> String {
+    let magnitude = value.abs();
+    if !value.is_finite() || value == 0.0 || (1e-6..1e12).contains(&magnitude) {
+        format!("{value}")
+    } else {
+        format!("{value:.3e}")
+    }
+}
+
+fn memory_note(bytes_per_item: u64, limit: u64) -> String {
+    if bytes_per_item == 0 {
+        return String::new();
+    }
+    let bytes = bytes_per_item.saturating_mul(limit) as f64;
+    let (value, unit) = if bytes >= 1e9 {
+        (bytes / 1e9, "GB")
+    } else {
+        (bytes / 1e6, "MB")
+    };
+    format!(" (about {bytes_per_item} bytes each, {value:.0} {unit} at the limit)")
 }
 
 impl Error {

@@ -21,7 +21,7 @@
 //! | identification data | [`data`] | [`data::ExperimentSet`] |
 //! | system identification | [`identify`] | [`identify::identify`] |
 //! | data files (MAT, CSV) | [`data::mat`], [`data::csv`] | [`data::load_experiment_file`] |
-//! | model files | [`model_file`] | [`model_file::ModelFile`] |
+//! | model and controller files, atomic output | [`export`] | [`export::model_file::ModelFile`], [`export::transaction::OutputTransaction`] |
 //! | the virtual rig (evaluation only) | [`lab`] | [`lab::evaluate::evaluate_on_rig`] |
 //! | controller design | [`design`] | [`design::analytic::design`], [`design::tune::tune`] |
 //!
@@ -47,12 +47,11 @@ pub mod controller;
 pub mod data;
 pub mod design;
 pub mod error;
+pub mod export;
 pub mod identify;
 pub mod lab;
 pub mod lti;
-pub mod model_file;
 pub mod nominal;
-pub mod output;
 pub mod pipeline;
 pub mod poly;
 mod simd;

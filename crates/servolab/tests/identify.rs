@@ -472,7 +472,7 @@ fn identification_is_deterministic_and_writes_a_model_file() {
     let id = identify(&set, &options).unwrap();
     assert_eq!(a, serde_json::to_string(&id).unwrap());
     let file = id.model_file(Some("rig.json")).unwrap();
-    let back = servolab::model_file::ModelFile::from_json(&file.to_json()).unwrap();
+    let back = servolab::export::model_file::ModelFile::from_json(&file.to_json()).unwrap();
     assert_eq!(back.plant, id.recommended().fit.plant);
     let source = back.source.unwrap();
     assert_eq!(source.order, id.recommended().fit.structure.order);

@@ -9,7 +9,7 @@ use servolab::data::{
     DataFormat, ExperimentSet, ValueSummary, csv, detect_data_format, load_experiment_file,
     read_file,
 };
-use servolab::output::{Overwrite, write_atomic};
+use servolab::export::{Overwrite, write_atomic};
 
 use crate::args::{DataArgs, DataCommand, DataConvertArgs, DataFileFormat, DataInfoArgs};
 

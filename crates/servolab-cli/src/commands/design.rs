@@ -10,14 +10,14 @@ use servolab::controller::{Controller, ControllerKind};
 use servolab::design::analytic::{AnalyticDesign, design};
 use servolab::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
 use servolab::design::evaluate::{DesignEvaluation, evaluate_design};
-use servolab::design::files::{DesignFile, DesignMethod, MFile};
 use servolab::design::targets::PoleTarget;
 use servolab::design::tune::{
     Constraints, ParameterBox, Robustness, Sampling, TuneOptions, TuneResult, tune,
 };
+use servolab::export::controller_files::{DesignFile, DesignMethod, MFile};
+use servolab::export::model_file::ModelFile;
+use servolab::export::transaction::OutputTransaction;
 use servolab::lti::{Discrete, TransferFunction};
-use servolab::model_file::ModelFile;
-use servolab::output::Overwrite;
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{DesignArgs, RobustnessArg, SamplingArg};
@@ -42,17 +42,18 @@ struct DesignReport<'a> {
 }
 
 pub fn run(args: &DesignArgs) -> Result<()> {
-    // The folder is made (and proved writable) before any work, as `servolab run` does, and
-    // removed again if the command fails.
-    let created = super::run::prepare_output_dir(&args.output_dir)?;
-    let outcome = design_into(args);
-    if outcome.is_err() {
-        super::run::remove_created(&created);
-    }
-    outcome
+    // The output transaction is opened (the place proved writable) before any work, as
+    // `servolab run` does; a failure leaves the folder as it was, or absent if it was.
+    let transaction = OutputTransaction::begin(&args.output_dir).with_context(|| {
+        format!(
+            "cannot prepare the output folder {}",
+            args.output_dir.display()
+        )
+    })?;
+    design_into(args, transaction)
 }
 
-fn design_into(args: &DesignArgs) -> Result<()> {
+fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> {
     let kind: ControllerKind = args.kind.parse()?;
     let plant = plant_from_args(&args.plant)?;
     let reference = reference_for(&plant)?;
@@ -68,11 +69,6 @@ fn design_into(args: &DesignArgs) -> Result<()> {
         args.output_dir.join(&m_name),
         args.output_dir.join(&json_name),
     );
-    let overwrite = if args.force {
-        Overwrite::Replace
-    } else {
-        Overwrite::Refuse
-    };
     if !args.force {
         for path in [&m_path, &json_path] {
             if path.exists() {
@@ -121,18 +117,21 @@ fn design_into(args: &DesignArgs) -> Result<()> {
         );
     };
     let t = plant.sample_time_s();
-    MFile::new(controller, Some(rms))
-        .write(&m_path, t, overwrite)
-        .with_context(|| format!("cannot write {}", m_path.display()))?;
-    DesignFile::new(
+    let m_text = MFile::new(controller, Some(rms)).to_text(t);
+    let json_text = DesignFile::new(
         controller,
         method,
         plant.clone(),
         (rms, peak, chatter),
         note,
     )
-    .write(&json_path, overwrite)
-    .with_context(|| format!("cannot write {}", json_path.display()))?;
+    .to_json();
+    transaction
+        .commit([
+            (Path::new(&m_name), m_text.as_bytes()),
+            (Path::new(&json_name), json_text.as_bytes()),
+        ])
+        .with_context(|| format!("cannot write into {}", args.output_dir.display()))?;
     let mut out = std::io::stdout().lock();
     let files = [
         m_path.display().to_string(),

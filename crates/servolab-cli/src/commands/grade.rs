@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::controller::Controller;
-use servolab::design::files::MFile;
+use servolab::export::controller_files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::rig::RigParameters;
 

@@ -6,12 +6,12 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::data::ExperimentSet;
+use servolab::export::Overwrite;
 use servolab::identify::{
     DataSelection, Identification, IdentifiedModel, IdentifyOptions, ImposedInputTerms, Method,
     OrderRange, OutputErrorRefinement, Role, SampleRange, SelectionRule, TableRow, Traces,
     Variants, format_complex, identify,
 };
-use servolab::output::Overwrite;
 
 use crate::args::{IdentifyArgs, InputTermsChoice, TracesChoice};
 

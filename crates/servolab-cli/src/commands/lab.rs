@@ -8,11 +8,11 @@ use serde::Serialize;
 use servolab::closed_loop::{LoopMetrics, LoopSamples};
 use servolab::controller::Controller;
 use servolab::data::ExperimentSet;
-use servolab::design::files::MFile;
+use servolab::export::controller_files::MFile;
+use servolab::export::{Overwrite, write_atomic};
 use servolab::lab::evaluate::{EvaluationOptions, LabEvaluation, TravelCheck, evaluate_on_rig};
 use servolab::lab::experiment::{ExperimentSidecar, run_lab_experiments, sidecar_path};
 use servolab::lab::rig::RigParameters;
-use servolab::output::{Overwrite, write_atomic};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use super::simulate::{controller_from_args, print_metrics, print_samples};

@@ -1,8 +1,8 @@
 //! `servolab run`: the whole job, and `servolab config init`.
 //!
 //! The pipeline ([`servolab::pipeline`]) computes everything first; only then are the outputs
-//! written, each atomically, so a failure anywhere leaves the output folder as it was. The
-//! folder's layout:
+//! written, as one transaction ([`OutputTransaction`]: staged beside the folder, then swapped
+//! in), so a failure anywhere leaves the output folder as it was. The folder's layout:
 //!
 //! ```text
 //! servolab-out/
@@ -14,15 +14,16 @@
 //!   data.mat, data.rig.json        the rig's experiments and its parameters (rig runs only)
 //! ```
 //!
-//! Re-running replaces these files and nothing else in the folder; an input file is never
+//! Re-running replaces these files and keeps everything else in the folder; an input file is never
 //! overwritten (a `--data` file inside the output folder is refused if it has an output's name).
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use servolab::design::files::DesignMethod;
-use servolab::output::{Overwrite, write_atomic};
+use servolab::export::controller_files::DesignMethod;
+use servolab::export::transaction::OutputTransaction;
+use servolab::export::{Overwrite, write_atomic};
 use servolab::pipeline::config::{EXAMPLE_CONFIG, RunConfig};
 use servolab::pipeline::{OutputFile, RunResult, run_pipeline};
 
@@ -31,17 +32,17 @@ use crate::progress::Bars;
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let config = load_config(args)?;
-    let out_dir = config.output_dir.clone();
-    let created = prepare_output_dir(&out_dir)?;
-    let outcome = run_into(args, &config, &out_dir);
-    if outcome.is_err() {
-        remove_created(&created);
-    }
-    outcome
+    let transaction = OutputTransaction::begin(&config.output_dir).with_context(|| {
+        format!(
+            "cannot prepare the output folder {}",
+            config.output_dir.display()
+        )
+    })?;
+    run_into(args, &config, transaction)
 }
 
-fn run_into(args: &RunArgs, config: &RunConfig, out_dir: &Path) -> Result<()> {
-    let out_dir = out_dir.to_path_buf();
+fn run_into(args: &RunArgs, config: &RunConfig, transaction: OutputTransaction) -> Result<()> {
+    let out_dir = config.output_dir.clone();
     let show = !(args.quiet || args.json) && std::io::stderr().is_terminal();
     let progress = Bars::new(show, true);
     let result = run_pipeline(config, &progress).context("the run failed; nothing was written")?;
@@ -53,7 +54,13 @@ fn run_into(args: &RunArgs, config: &RunConfig, out_dir: &Path) -> Result<()> {
         bytes: html.into_bytes(),
     });
     refuse_overwriting_inputs(config, &out_dir, &files)?;
-    write_outputs(&out_dir, &files)?;
+    transaction
+        .commit(
+            files
+                .iter()
+                .map(|f| (f.relative_path.as_path(), f.bytes.as_slice())),
+        )
+        .with_context(|| format!("cannot write into {}; it is as it was", out_dir.display()))?;
     let mut out = std::io::stdout().lock();
     if args.json {
         out.write_all(result.summary_json()?.as_bytes())?;
@@ -107,41 +114,6 @@ fn load_config(args: &RunArgs) -> Result<RunConfig> {
     Ok(config)
 }
 
-/// Creates the folder and proves it writable before any work, so an unwritable folder fails fast.
-/// Returns the folders it created, outermost first.
-pub(crate) fn prepare_output_dir(dir: &Path) -> Result<Vec<PathBuf>> {
-    let created: Vec<PathBuf> = {
-        let mut missing: Vec<PathBuf> = dir
-            .ancestors()
-            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
-            .map(Path::to_path_buf)
-            .collect();
-        missing.reverse();
-        missing
-    };
-    if let Err(e) = std::fs::create_dir_all(dir) {
-        remove_created(&created);
-        return Err(e)
-            .with_context(|| format!("cannot create the output folder {}", dir.display()));
-    }
-    let probe = dir.join(format!(".servolab-write-test-{}", std::process::id()));
-    if let Err(e) = std::fs::write(&probe, b"") {
-        remove_created(&created);
-        return Err(e)
-            .with_context(|| format!("the output folder {} is not writable", dir.display()));
-    }
-    let _ = std::fs::remove_file(&probe);
-    Ok(created)
-}
-
-/// A failed run leaves no trace: the folders it created go again, innermost first, and only while
-/// empty, so nothing that was there before, and nothing written, can be removed.
-pub(crate) fn remove_created(created: &[PathBuf]) {
-    for dir in created.iter().rev() {
-        let _ = std::fs::remove_dir(dir);
-    }
-}
-
 /// A user's data file must not be one of the outputs.
 fn refuse_overwriting_inputs(config: &RunConfig, dir: &Path, files: &[OutputFile]) -> Result<()> {
     let inputs: Vec<PathBuf> = [config.data.file.as_ref(), config.data.rig.as_ref()]
@@ -160,18 +132,6 @@ fn refuse_overwriting_inputs(config: &RunConfig, dir: &Path, files: &[OutputFile
                 target.display()
             );
         }
-    }
-    Ok(())
-}
-
-fn write_outputs(dir: &Path, files: &[OutputFile]) -> Result<()> {
-    for f in files {
-        let path = dir.join(&f.relative_path);
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent)
-                .with_context(|| format!("cannot create {}", parent.display()))?;
-        }
-        write_atomic(&path, &f.bytes, Overwrite::Replace)?;
     }
     Ok(())
 }
@@ -215,8 +175,8 @@ fn print_summary(
             "{:<8} {:<8} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
             row.kind.to_string(),
             match row.method {
-                servolab::design::files::DesignMethod::Analytic => "placed",
-                servolab::design::files::DesignMethod::Tuned => "tuned",
+                servolab::export::controller_files::DesignMethod::Analytic => "placed",
+                servolab::export::controller_files::DesignMethod::Tuned => "tuned",
             },
             params.join(" "),
             opt(row.predicted_rms_error_counts, 2),

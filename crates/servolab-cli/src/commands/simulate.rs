@@ -8,7 +8,7 @@ use servolab::closed_loop::{
     ClosedLoopRun, LoopMetrics, LoopOptions, LoopSamples, Outcome, simulate_closed_loop,
 };
 use servolab::controller::{Controller, ControllerKind};
-use servolab::design::files::MFile;
+use servolab::export::controller_files::MFile;
 use servolab::lti::discretize::{Discretization, discretize};
 use servolab::lti::{Discrete, TransferFunction};
 use servolab::nominal;
@@ -103,7 +103,7 @@ impl LinearStability {
 /// The plant named on the command line (model file or coefficients), or ZOH(G1).
 pub fn plant_from_args(args: &PlantArgs) -> Result<TransferFunction<Discrete>> {
     if let Some(path) = &args.model {
-        let file = servolab::model_file::ModelFile::read(path)
+        let file = servolab::export::model_file::ModelFile::read(path)
             .with_context(|| format!("cannot use {} as the plant model", path.display()))?;
         return Ok(file.plant);
     }

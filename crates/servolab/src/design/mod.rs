@@ -1,5 +1,5 @@
 //! Controller design: root locus, pole targets, analytic designs, bandwidth, automatic tuning,
-//! the batch evaluator behind it, and controller files.
+//! the batch evaluator behind it (controller files are in [`crate::export`]).
 //!
 //! Design sees only models (a [`TransferFunction<Discrete>`](crate::lti::TransferFunction) or a
 //! set of them), never the virtual rig. The stages, each with one entry point:
@@ -13,13 +13,14 @@
 //! | evaluation of one design | [`evaluate`] | [`evaluate::evaluate_design`] |
 //! | many candidates at once | [`batch`] | [`batch::BatchEvaluator`] |
 //! | automatic tuning | [`tune`] | [`tune::tune`] |
-//! | `.m` and JSON controller files | [`files`] | [`files::MFile`], [`files::DesignFile`] |
 
 pub mod analytic;
 pub mod bandwidth;
 pub mod batch;
 pub mod evaluate;
-pub mod files;
+/// Controller files now live in the export stage ([`crate::export::controller_files`]); this
+/// path stays for existing callers.
+pub use crate::export::controller_files as files;
 pub mod root_locus;
 pub mod targets;
 pub mod tune;

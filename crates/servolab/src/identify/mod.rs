@@ -76,7 +76,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::ExperimentSet;
 use crate::error::{Error, Result};
-use crate::model_file::{ModelFile, ModelSource};
+use crate::export::model_file::{ModelFile, ModelSource};
 use structure::{describe_segments, regression_rows};
 
 /// Orders lowest … highest (inclusive).

@@ -14,9 +14,10 @@
 //!
 //! with every number in Rust's shortest round-trip form, which MATLAB and Octave read back to the
 //! same double, so re-simulating from the file reproduces the RMS exactly (a test re-runs it).
-//! The reader [`MFile::parse`] is tolerant of layout and strict about content: comments (`%` or
-//! `#` to the end of the line), blank lines, spaces, several assignments on one line and a missing
-//! final `;` are fine; an unknown or missing parameter, a repeated one, a value that is not a
+//! The reader [`MFile::parse`] is tolerant of layout and strict about content, and never executes
+//! anything: MATLAB's layouts (`%` comments, `%{ … %}` block comments, `...` continuations,
+//! single- or double-quoted `disp` strings, blank lines, spaces, several assignments on one line,
+//! a missing final `;`) are fine; a `#` comment is refused (Octave only: MATLAB rejects it); an unknown or missing parameter, a repeated one, a value that is not a
 //! plain number, or an unreadable `disp` line is an error naming the line. The form comes from
 //! the first comment's first word (`% lead compensator …`) or, failing that, from the file name's
 //! ending (`gpslead.m`, the longest matching form name); if both are present they must agree.
@@ -25,7 +26,7 @@
 //! cannot: the plant it was designed on, how it was designed and the predicted figures.
 //!
 //! ```
-//! use servolab::design::files::MFile;
+//! use servolab::export::controller_files::MFile;
 //! let c = servolab::nominal::default_lead();
 //! let text = MFile::new(c, Some(16.5)).to_text(0.04);
 //! let back = MFile::parse(&text, None).unwrap();
@@ -38,10 +39,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::m_script::{Piece, split_script};
+use super::{Overwrite, write_atomic};
 use crate::controller::{Controller, ControllerKind};
 use crate::error::{Error, Result};
 use crate::lti::{Discrete, TransferFunction};
-use crate::output::{Overwrite, write_atomic};
 
 /// A controller file's contents: the controller and the predicted RMS it states.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -65,9 +67,9 @@ impl MFile {
     /// for lower case, and MATLAB script names must start with a letter).
     pub fn file_name(initials: &str, kind: ControllerKind) -> Result<String> {
         if initials.is_empty() || !initials.chars().all(|c| c.is_ascii_lowercase()) {
-            return Err(Error::OutOfRange {
-                name: format!("initials '{initials}'"),
-                value: f64::NAN,
+            return Err(Error::InvalidText {
+                name: "initials".into(),
+                value: initials.into(),
                 expected: "one or more lower-case letters a-z, e.g. gps".into(),
             });
         }
@@ -97,27 +99,23 @@ impl MFile {
         let mut header_kind = None;
         let mut rms = None;
         let mut params: Vec<(String, f64)> = Vec::new();
-        for (number, raw) in text.lines().enumerate() {
-            let line_number = number + 1;
-            let (code, comment) = split_comment(raw);
-            if let Some(comment) = comment
-                && header_kind.is_none()
-                && params.is_empty()
-                && let Some(word) = comment.split_whitespace().next()
-                && let Ok(kind) = word.parse::<ControllerKind>()
-            {
-                header_kind = Some(kind);
-            }
-            for statement in code
-                .split([';', ','])
-                .map(str::trim)
-                .filter(|s| !s.is_empty())
-            {
-                if statement.starts_with("disp") {
-                    rms = Some(parse_disp(statement, line_number)?);
-                } else {
-                    params.push(parse_assignment(statement, line_number)?);
+        let pieces =
+            split_script(text).map_err(|e| malformed(format!("line {}: {}", e.line, e.reason)))?;
+        for piece in pieces {
+            match piece {
+                Piece::Comment { text, .. } => {
+                    if header_kind.is_none()
+                        && params.is_empty()
+                        && let Some(word) = text.split_whitespace().next()
+                        && let Ok(kind) = word.parse::<ControllerKind>()
+                    {
+                        header_kind = Some(kind);
+                    }
                 }
+                Piece::Statement { line, text } if text.starts_with("disp") => {
+                    rms = Some(parse_disp(&text, line)?);
+                }
+                Piece::Statement { line, text } => params.push(parse_assignment(&text, line)?),
             }
         }
         let name_kind = file_name.and_then(kind_from_file_name);
@@ -176,19 +174,6 @@ fn malformed(reason: String) -> Error {
     }
 }
 
-/// Splits a line at the first `%` or `#` outside a quoted string.
-fn split_comment(line: &str) -> (&str, Option<&str>) {
-    let mut quoted = false;
-    for (i, c) in line.char_indices() {
-        match c {
-            '\'' => quoted = !quoted,
-            '%' | '#' if !quoted => return (&line[..i], Some(line[i + 1..].trim())),
-            _ => {}
-        }
-    }
-    (line, None)
-}
-
 /// `disp('rms error = 12.3 counts')` → 12.3.
 fn parse_disp(statement: &str, line: usize) -> Result<f64> {
     let bad = || {
@@ -202,8 +187,11 @@ fn parse_disp(statement: &str, line: usize) -> Result<f64> {
         .and_then(|s| s.strip_prefix('('))
         .and_then(|s| s.strip_suffix(')'))
         .map(str::trim)
-        .and_then(|s| s.strip_prefix('\''))
-        .and_then(|s| s.strip_suffix('\''))
+        .and_then(|s| {
+            ['\'', '"']
+                .into_iter()
+                .find_map(|q| s.strip_prefix(q).and_then(|s| s.strip_suffix(q)))
+        })
         .ok_or_else(bad)?;
     let words: Vec<&str> = inner.split_whitespace().collect();
     match words.as_slice() {
@@ -364,7 +352,7 @@ mod tests {
     #[test]
     fn reader_is_tolerant_of_layout() {
         let text = "  %   PIDlead compensator, tuned\n\n disp( 'rms error = 3.25 counts' ) \n\
-                    a=-0.3 ; b1 = -1.8;b2=0.81 # trailing comment\nK = 2e-2\n";
+                    a=-0.3 ; b1 = -1.8;b2=0.81 % trailing comment\nK = ...\n 2e-2\n";
         let f = MFile::parse(text, None).unwrap();
         assert_eq!(
             f.controller,
@@ -376,6 +364,19 @@ mod tests {
             }
         );
         assert_eq!(f.predicted_rms_error_counts, Some(3.25));
+        // MATLAB's block comments and double-quoted strings.
+        let text = "% lead compensator\n%{\nK = 99; designed by hand\n%}\n\
+                    disp(\"rms error = 7 counts\");\na = -0.6; b = -0.92; K = 0.004;\n";
+        let f = MFile::parse(text, None).unwrap();
+        assert_eq!(
+            f.controller,
+            Controller::Lead {
+                a: -0.6,
+                b: -0.92,
+                k: 0.004
+            }
+        );
+        assert_eq!(f.predicted_rms_error_counts, Some(7.0));
         // The file name alone names the form.
         let f = MFile::parse("a = -0.6; b = -0.92; K = 0.004;", Some("gpslead.m")).unwrap();
         assert_eq!(f.controller.kind(), ControllerKind::Lead);
@@ -399,6 +400,12 @@ mod tests {
                 "expected disp",
             ),
             ("a -0.6; b = -0.92; K = 0.004;", "expected an assignment"),
+            ("a = -0.6; b = -0.92; K = 0.004; # Octave", "only in Octave"),
+            (
+                "a = -0.6; b = -0.92; K = 0.004; system('ls')",
+                "expected an assignment",
+            ),
+            ("a = -0.6; b = -0.92; K = eval('1')", "not a plain number"),
         ] {
             let err = MFile::parse(&format!("{lead}{body}"), None)
                 .unwrap_err()
@@ -421,7 +428,7 @@ mod tests {
             "test",
         );
         assert_eq!(DesignFile::from_json(&file.to_json()).unwrap(), file);
-        let model = crate::model_file::ModelFile::new("m", plant, None)
+        let model = crate::export::model_file::ModelFile::new("m", plant, None)
             .unwrap()
             .to_json();
         assert!(matches!(
@@ -429,7 +436,7 @@ mod tests {
             Err(Error::WrongFileKind { .. })
         ));
         assert!(matches!(
-            crate::model_file::ModelFile::from_json(&file.to_json()),
+            crate::export::model_file::ModelFile::from_json(&file.to_json()),
             Err(Error::WrongFileKind { .. })
         ));
     }

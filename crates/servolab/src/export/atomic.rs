@@ -25,7 +25,7 @@ pub enum Overwrite {
 /// ```
 /// # let dir = std::env::temp_dir().join(format!("servolab-doc-{}", std::process::id()));
 /// # std::fs::create_dir_all(&dir).unwrap();
-/// use servolab::output::{write_atomic, Overwrite};
+/// use servolab::export::{write_atomic, Overwrite};
 /// let path = dir.join("x.txt");
 /// write_atomic(&path, b"one", Overwrite::Replace).unwrap();
 /// assert!(write_atomic(&path, b"two", Overwrite::Refuse).is_err());

@@ -23,7 +23,7 @@
 //! proper (a sampled plant always is). `source` is optional provenance.
 //!
 //! ```
-//! use servolab::model_file::ModelFile;
+//! use servolab::export::model_file::ModelFile;
 //! let g = servolab::nominal::g1_zoh(0.04).unwrap();
 //! let text = ModelFile::new("nominal G1", g.clone(), None).unwrap().to_json();
 //! assert_eq!(ModelFile::from_json(&text).unwrap().plant, g);
@@ -35,8 +35,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::export::{Overwrite, write_atomic};
 use crate::lti::{Discrete, TransferFunction};
-use crate::output::{Overwrite, write_atomic};
 
 /// The `format` value of a model file.
 pub const MODEL_FORMAT: &str = "servolab-model";
