@@ -9,7 +9,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use servolab::Error;
 use servolab::data::mat::{
-    MatCompression, MatVariable, ReadLimits, read_mat, read_mat_with_limits, write_mat,
+    MatClass, MatCompression, MatVariable, ReadLimits, SkipReason, read_mat, read_mat_with_limits,
+    write_mat,
 };
 use servolab::data::{DataFormat, read_experiments};
 
@@ -240,11 +241,60 @@ fn structural_damage_is_named() {
     file.extend(tag(9, 8));
     file.extend_from_slice(&[0; 8]);
     assert!(malformed(read_mat(&file)).contains("expected a variable"));
+}
 
-    // The same variable twice.
-    let x = MatVariable::double("x", vec![1, 1], vec![1.0]);
-    let one = write_mat(std::slice::from_ref(&x), MatCompression::None).unwrap();
-    let mut twice = one.clone();
-    twice.extend_from_slice(&one[128..]);
-    assert!(malformed(read_mat(&twice)).contains("appears twice"));
+/// The same name twice: scipy's loadmat keeps the last and warns ("Duplicate variable name … -
+/// replacing previous with new", scipy/io/matlab/_mio5.py); servolab keeps the last and lists
+/// the first as superseded.
+#[test]
+fn a_repeated_name_keeps_the_last_variable_with_a_note() {
+    let first = MatVariable::double("x", vec![1, 1], vec![1.0]);
+    let last = MatVariable::double("x", vec![1, 2], vec![2.0, 3.0]);
+    let mut bytes = write_mat(&[first], MatCompression::None).unwrap();
+    bytes.extend_from_slice(&write_mat(&[last], MatCompression::Zlib).unwrap()[128..]);
+    let file = read_mat(&bytes).unwrap();
+    assert_eq!(file.variables.len(), 1);
+    assert_eq!(file.variables[0].values, [2.0, 3.0]);
+    assert_eq!(file.skipped.len(), 1);
+    assert_eq!(file.skipped[0].reason, SkipReason::Superseded);
+    assert!(
+        file.skipped[0]
+            .reason
+            .to_string()
+            .contains("the last one is used")
+    );
+}
+
+/// A MATLAB object (class 17, mxOPAQUE: name, type system, class name, then the object's data,
+/// no dimensions; the layout scipy's reader follows) next to numeric data is skipped like char.
+#[test]
+fn an_opaque_object_is_skipped_and_the_rest_reads() {
+    let mut inner = tag(6, 8);
+    inner.extend_from_slice(&[13, 0, 0, 0, 0, 0, 0, 0]); // uint32 metadata array
+    inner.extend(tag(5, 8));
+    inner.extend_from_slice(&[6, 0, 0, 0, 1, 0, 0, 0]);
+    inner.extend(tag(1, 0));
+    inner.extend(tag(13, 24));
+    inner.extend_from_slice(&[
+        0xdd, 0, 0, 0, 2, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0,
+    ]);
+    let mut body = tag(6, 8);
+    body.extend_from_slice(&[17, 0, 0, 0, 0, 0, 0, 0]);
+    body.extend_from_slice(&[1, 0, 1, 0, b's', 0, 0, 0]); // name "s"
+    body.extend_from_slice(&[1, 0, 4, 0, b'M', b'C', b'O', b'S']); // type system
+    body.extend(tag(1, 6));
+    body.extend_from_slice(b"string\0\0");
+    body.extend(tag(14, inner.len() as u32));
+    body.extend(inner);
+    let y = MatVariable::double("y", vec![1, 2], vec![4.0, 5.0]);
+    let mut bytes = write_mat(&[y], MatCompression::None).unwrap();
+    bytes.extend(tag(14, body.len() as u32));
+    bytes.extend(body);
+    let file = read_mat(&bytes).unwrap();
+    assert_eq!(file.variables[0].values, [4.0, 5.0]);
+    assert_eq!(file.skipped.len(), 1);
+    assert_eq!(
+        (file.skipped[0].name.as_str(), file.skipped[0].class),
+        ("s", MatClass::Opaque)
+    );
 }

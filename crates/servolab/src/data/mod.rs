@@ -5,8 +5,11 @@
 //! (s), the input u (V) and the output y (counts). Construction validates everything a later
 //! stage relies on and names the variable and sample when something is wrong:
 //!
-//! - all four vectors have the same length, at least [`MIN_SAMPLES`];
-//! - every value is finite;
+//! - all four vectors have the same length, at least [`MIN_SAMPLES`] and at most
+//!   [`MAX_SAMPLES`] (100 000: the brief's data have 501; longer data are refused with a clear
+//!   message rather than fitted for minutes);
+//! - every value is finite, and plausible as volts and counts: |u| ≤ [`MAX_ABS_INPUT_V`],
+//!   |y| ≤ [`MAX_ABS_OUTPUT_COUNTS`] (data scaled by 1e300 or in the wrong units are refused);
 //! - the indices are whole numbers increasing by one;
 //! - the times equal k·T to within 1e-6·T (MATLAB's `t = k*T` and `t = (0:N)*T` both pass);
 //! - T is finite and positive, and the same for every experiment.
@@ -120,6 +123,19 @@ impl Experiment {
                 ));
             }
         }
+        if n > MAX_SAMPLES {
+            return Err(invalid(
+                &name,
+                "input",
+                None,
+                format!(
+                    "has {n} samples; servolab identifies at most {MAX_SAMPLES} per experiment \
+                     (its least squares and output-error fits run in time proportional to the \
+                     samples, and the brief's data have 501); cut the data to a part of at \
+                     most {MAX_SAMPLES} samples"
+                ),
+            ));
+        }
         if n < MIN_SAMPLES {
             return Err(invalid(
                 &name,
@@ -139,10 +155,14 @@ impl Experiment {
                     &name,
                     variable,
                     Some(i),
-                    format!("is {}; remove or repair that sample", values[i]),
+                    format!(
+                        "is {}; remove or repair that sample",
+                        crate::error::compact(values[i])
+                    ),
                 ));
             }
         }
+        check_scale(&name, &input_v, &output_counts)?;
         for i in 0..n {
             let k = sample_index[i];
             if k.fract() != 0.0 || (i > 0 && k != sample_index[i - 1] + 1.0) {
@@ -283,6 +303,36 @@ impl ExperimentSet {
     }
 }
 
+/// Most samples an experiment may have (module doc: a clear refusal instead of minutes of work).
+pub const MAX_SAMPLES: usize = 100_000;
+/// Largest |input| accepted, volts: far above any servo amplifier's input (the brief's is ±5 V).
+pub const MAX_ABS_INPUT_V: f64 = 1e3;
+/// Largest |output| accepted, counts: 250 000 revolutions of a 4000-count encoder.
+pub const MAX_ABS_OUTPUT_COUNTS: f64 = 1e9;
+
+/// Refuses data whose magnitudes cannot be volts and encoder counts (wrong units or scaling).
+fn check_scale(experiment: &str, input_v: &[f64], output_counts: &[f64]) -> Result<()> {
+    for (variable, values, limit, unit) in [
+        ("input", input_v, MAX_ABS_INPUT_V, "V"),
+        ("output", output_counts, MAX_ABS_OUTPUT_COUNTS, "counts"),
+    ] {
+        if let Some(i) = values.iter().position(|v| v.abs() > limit) {
+            return Err(invalid(
+                experiment,
+                variable,
+                Some(i),
+                format!(
+                    "is {} {unit}, beyond the plausible ±{} {unit}; check the data's units and \
+                     scaling (inputs in volts, outputs in encoder counts)",
+                    crate::error::compact(values[i]),
+                    crate::error::compact(limit)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_sample_time(experiment: &str, sample_time_s: f64) -> Result<()> {
     if sample_time_s.is_finite() && sample_time_s > 0.0 {
         Ok(())
@@ -291,7 +341,10 @@ fn check_sample_time(experiment: &str, sample_time_s: f64) -> Result<()> {
             experiment,
             "T",
             None,
-            format!("is {sample_time_s}; the sample period must be finite and above zero"),
+            format!(
+                "is {}; the sample period must be finite and above zero",
+                crate::error::compact(sample_time_s)
+            ),
         ))
     }
 }

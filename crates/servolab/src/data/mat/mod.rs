@@ -45,8 +45,11 @@
 //!   checksum is verified and the stream must fill its element exactly.
 //! - Row and column vectors, 1×1 scalars, matrices and N-d arrays (values in column-major order).
 //! - Char, struct, cell, object, sparse, function-handle and opaque arrays, complex and logical
-//!   arrays, and MATLAB's unnamed subsystem-data variable are skipped with a [`SkipReason`],
-//!   never a whole-file failure.
+//!   arrays (MATLAB's `string`, `table`, `datetime` objects are opaque, class 17), and MATLAB's
+//!   unnamed subsystem-data variable are skipped with a [`SkipReason`], never a whole-file
+//!   failure.
+//! - A name that appears twice: the last variable is used and the earlier one is listed as
+//!   skipped ([`SkipReason::Superseded`]), as scipy does (it warns).
 //!
 //! # Exactness of the conversion to f64
 //! double is kept bit for bit; single, int8, uint8, int16, uint16, int32 and uint32 convert
@@ -397,6 +400,8 @@ pub enum SkipReason {
     Logical,
     /// A variable with no name: MATLAB's subsystem data (objects, function handles).
     Unnamed,
+    /// A later variable of the same name replaces it (as scipy does, which warns).
+    Superseded,
 }
 
 impl std::fmt::Display for SkipReason {
@@ -407,6 +412,9 @@ impl std::fmt::Display for SkipReason {
             SkipReason::Complex => "complex arrays are not read",
             SkipReason::Logical => "logical arrays are not read",
             SkipReason::Unnamed => "no name (MATLAB's subsystem data)",
+            SkipReason::Superseded => {
+                "appears again later in the file; the last one is used (as scipy does)"
+            }
         })
     }
 }
@@ -505,7 +513,7 @@ impl MatFile {
         if let Some(v) = self.variable(name) {
             return Ok(v);
         }
-        let reason = match self.skipped.iter().find(|s| s.name == name) {
+        let reason = match self.skipped.iter().rev().find(|s| s.name == name) {
             Some(s) => format!(
                 "is a {} {} array ({}); servolab needs it as a real numeric array",
                 s.shape_text(),

@@ -70,7 +70,7 @@ pub fn read_mat_with_limits(bytes: &[u8], limits: &ReadLimits) -> Result<MatFile
                 });
             }
         };
-        add(&mut file, parsed, tag.offset)?;
+        add(&mut file, parsed);
     }
     Ok(file)
 }
@@ -87,27 +87,33 @@ enum Parsed {
     Skipped(SkippedVariable),
 }
 
-fn add(file: &mut MatFile, parsed: Parsed, offset: usize) -> Result<()> {
+/// Adds a parsed variable; an earlier one of the same name is moved to the skipped list as
+/// superseded (scipy keeps the last, with a warning; so does servolab, with a note).
+fn add(file: &mut MatFile, parsed: Parsed) {
     let name = match &parsed {
-        Parsed::Variable(v) => &v.name,
-        Parsed::Skipped(s) => &s.name,
+        Parsed::Variable(v) => v.name.clone(),
+        Parsed::Skipped(s) => s.name.clone(),
     };
-    let taken = file.variables.iter().any(|v| &v.name == name)
-        || file
-            .skipped
-            .iter()
-            .any(|s| !s.name.is_empty() && &s.name == name);
-    if taken {
-        return Err(Error::MalformedMat {
-            offset,
-            reason: format!("variable '{name}' appears twice"),
-        });
+    if !name.is_empty() {
+        if let Some(i) = file.variables.iter().position(|v| v.name == name) {
+            let earlier = file.variables.remove(i);
+            file.skipped.push(SkippedVariable {
+                name: earlier.name,
+                class: earlier.class,
+                shape: earlier.shape,
+                reason: SkipReason::Superseded,
+            });
+        }
+        for s in &mut file.skipped {
+            if s.name == name {
+                s.reason = SkipReason::Superseded;
+            }
+        }
     }
     match parsed {
         Parsed::Variable(v) => file.variables.push(v),
         Parsed::Skipped(s) => file.skipped.push(s),
     }
-    Ok(())
 }
 
 // ---- Header ------------------------------------------------------------------------------------
@@ -327,6 +333,17 @@ impl<'a> View<'a> {
         let class = MatClass::from_code(class_code)
             .ok_or_else(|| self.fail(start, format!("unknown array class {class_code}")))?;
         let bits = (flags >> 8) & 0xff;
+        if class == MatClass::Opaque {
+            // MATLAB's objects (string, table, datetime, …): a name, the type system and the
+            // class name, then the object's own data; no dimensions. Skipped, like char.
+            let name_tag = self.tag(flags_tag.next, end)?;
+            return Ok(Parsed::Skipped(SkippedVariable {
+                name: self.name(&name_tag)?,
+                class,
+                shape: Vec::new(),
+                reason: SkipReason::NotNumeric,
+            }));
+        }
         let dims_tag = self.tag(flags_tag.next, end)?;
         let shape = self.dimensions(&dims_tag)?;
         let name_tag = self.tag(dims_tag.next, end)?;
