@@ -383,6 +383,7 @@ pub fn tune(
 ) -> Result<TuneResult> {
     let kind = options.parameter_box.kind;
     ParameterBox::new(kind, options.parameter_box.bounds.clone())?;
+    check_candidates(options.candidates)?;
     if models.is_empty() {
         return Err(Error::InvalidCandidates {
             reason: "the model set is empty; give at least one plant model".into(),
@@ -512,6 +513,36 @@ pub fn tune(
         pareto_front,
         options: options.clone(),
     })
+}
+
+/// Most global-stage candidates one tuning takes. The global stage evaluates the candidates on
+/// the models in chunks of 65 536 (the per-model figures are reused from chunk to chunk) but keeps
+/// every candidate's parameters (up to 4 × 8 bytes), its cheap figures (24 bytes) and its rank
+/// (8 bytes): [`BYTES_PER_CANDIDATE`] each, whatever the number of models, so the limit bounds
+/// the search at about 0.54 GB. 2²³ is 8 × the `design --tune` default.
+pub const MAX_CANDIDATES: usize = 1 << 23;
+
+/// Memory the global stage keeps per candidate, bytes (see [`MAX_CANDIDATES`]).
+pub const BYTES_PER_CANDIDATE: u64 = 64;
+
+/// Refuses a candidate count above [`MAX_CANDIDATES`], naming the limit and its memory.
+///
+/// ```
+/// use servolab::design::tune::{check_candidates, MAX_CANDIDATES};
+/// assert!(check_candidates(MAX_CANDIDATES).is_ok());
+/// let err = check_candidates(usize::MAX).unwrap_err().to_string();
+/// assert!(err.contains("over the limit of 8388608") && err.contains("GB at the limit"), "{err}");
+/// ```
+pub fn check_candidates(candidates: usize) -> Result<()> {
+    if candidates > MAX_CANDIDATES {
+        return Err(Error::TooMany {
+            name: "candidates".into(),
+            value: candidates as u64,
+            limit: MAX_CANDIDATES as u64,
+            bytes_per_item: BYTES_PER_CANDIDATE,
+        });
+    }
+    Ok(())
 }
 
 /// COBYLA's initial step (in the unit cube) from a global-stage candidate: about the spacing of

@@ -47,7 +47,8 @@ pub struct FrequencyResponse {
     pub phase_deg: Vec<f64>,
 }
 
-/// `points` logarithmically spaced frequencies from `min` to `max` (both included), rad/s.
+/// `points` logarithmically spaced frequencies from `min` to `max` (both included), rad/s; at
+/// most [`MAX_GRID_POINTS`].
 ///
 /// ```
 /// # use servolab::lti::frequency::log_grid;
@@ -55,6 +56,14 @@ pub struct FrequencyResponse {
 /// assert!((w[1] - 1.0).abs() < 1e-15);
 /// ```
 pub fn log_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>> {
+    if points > MAX_GRID_POINTS {
+        return Err(Error::TooMany {
+            name: "frequency points".into(),
+            value: points as u64,
+            limit: MAX_GRID_POINTS as u64,
+            bytes_per_item: BYTES_PER_GRID_POINT,
+        });
+    }
     if !(min.is_finite() && max.is_finite() && min > 0.0 && max > min) || points < 2 {
         return Err(Error::InvalidFrequencyGrid {
             reason: format!(
@@ -71,6 +80,12 @@ pub fn log_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>> {
     grid[points - 1] = max;
     Ok(grid)
 }
+
+/// Most points of a frequency grid: a Bode plot needs hundreds; a million is far past any screen.
+pub const MAX_GRID_POINTS: usize = 1_000_000;
+/// Memory of one grid point with its response (frequency, magnitude, phase, a flag), rounded up,
+/// bytes.
+const BYTES_PER_GRID_POINT: u64 = 64;
 
 /// A default Bode grid of `points` log-spaced frequencies: from two decades below the slowest
 /// non-DC pole or zero (clamped to 1e-3 … 1e-2 rad/s) up to the Nyquist frequency π/T for a

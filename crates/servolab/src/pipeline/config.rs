@@ -295,6 +295,10 @@ impl RunConfig {
         if d.candidates == 0 {
             return bad("design.candidates", 0.0, "at least 1");
         }
+        crate::design::tune::check_candidates(d.candidates).map_err(|e| Error::InvalidConfig {
+            key: "design.candidates".into(),
+            reason: e.to_string(),
+        })?;
         if !(d.command_limit_v.is_finite() && d.command_limit_v > 0.0) {
             return bad(
                 "design.command_limit_v",
