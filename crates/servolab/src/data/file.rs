@@ -60,7 +60,8 @@ pub fn read_experiments(bytes: &[u8], format: DataFormat) -> Result<ExperimentSe
     }
 }
 
-/// Loads an identification data file, MAT or CSV (decided by [`detect_data_format`]).
+/// Loads an identification data file, MAT or CSV (decided by [`detect_data_format`]), and
+/// refuses implausible magnitudes ([`ExperimentSet::check_plausible_scale`]).
 ///
 /// ```
 /// # let dir = std::env::temp_dir().join(format!("servolab-load-doc-{}", std::process::id()));
@@ -73,7 +74,9 @@ pub fn read_experiments(bytes: &[u8], format: DataFormat) -> Result<ExperimentSe
 /// ```
 pub fn load_experiment_file(path: &Path) -> Result<ExperimentSet> {
     let bytes = read_file(path)?;
-    read_experiments(&bytes, detect_data_format(path, &bytes)?)
+    let set = read_experiments(&bytes, detect_data_format(path, &bytes)?)?;
+    set.check_plausible_scale()?;
+    Ok(set)
 }
 
 /// Reads a whole file, mapping failure to [`Error::Io`].

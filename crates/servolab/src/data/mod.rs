@@ -8,8 +8,8 @@
 //! - all four vectors have the same length, at least [`MIN_SAMPLES`] and at most
 //!   [`MAX_SAMPLES`] (100 000: the brief's data have 501; longer data are refused with a clear
 //!   message rather than fitted for minutes);
-//! - every value is finite, and plausible as volts and counts: |u| ≤ [`MAX_ABS_INPUT_V`],
-//!   |y| ≤ [`MAX_ABS_OUTPUT_COUNTS`] (data scaled by 1e300 or in the wrong units are refused);
+//! - every value is finite (and, for a user's file, plausible as volts and counts:
+//!   [`ExperimentSet::check_plausible_scale`], applied by [`load_experiment_file`]);
 //! - the indices are whole numbers increasing by one;
 //! - the times equal k·T to within 1e-6·T (MATLAB's `t = k*T` and `t = (0:N)*T` both pass);
 //! - T is finite and positive, and the same for every experiment.
@@ -162,7 +162,6 @@ impl Experiment {
                 ));
             }
         }
-        check_scale(&name, &input_v, &output_counts)?;
         for i in 0..n {
             let k = sample_index[i];
             if k.fract() != 0.0 || (i > 0 && k != sample_index[i - 1] + 1.0) {
@@ -272,6 +271,17 @@ impl ExperimentSet {
             sample_time_s,
             experiments,
         })
+    }
+
+    /// Refuses magnitudes that cannot be volts and encoder counts: |u| above
+    /// [`MAX_ABS_INPUT_V`] or |y| above [`MAX_ABS_OUTPUT_COUNTS`] (wrong units or scaling, e.g. y
+    /// × 1e300). [`load_experiment_file`] applies it to every user file; the set type itself
+    /// holds any finite values, so files round-trip whatever they contain.
+    pub fn check_plausible_scale(&self) -> Result<()> {
+        for e in &self.experiments {
+            check_scale(&e.name, &e.input_v, &e.output_counts)?;
+        }
+        Ok(())
     }
 
     /// The common sample period, seconds.

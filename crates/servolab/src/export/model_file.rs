@@ -148,10 +148,25 @@ impl ModelFile {
 
     /// Reads a model file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        let bytes = std::fs::read(path).map_err(|e| Error::Io {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
+        let Ok(text) = String::from_utf8(bytes.clone()) else {
+            let found = if bytes.starts_with(b"MATLAB") {
+                "a MAT-file (data, not a model); make a model from it with servolab identify \
+                 data.mat -o model.json"
+            } else {
+                "a binary file (a model file is JSON text)"
+            };
+            return Err(Error::InFile {
+                path: path.to_path_buf(),
+                source: Box::new(Error::WrongFileKind {
+                    expected: MODEL_FORMAT.into(),
+                    found: found.into(),
+                }),
+            });
+        };
         Self::from_json(&text).map_err(|e| match e {
             Error::MalformedFile { kind, reason } => Error::MalformedFile {
                 kind: format!("{kind} {}", path.display()),

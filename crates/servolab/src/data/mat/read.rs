@@ -125,6 +125,13 @@ fn read_header(bytes: &[u8]) -> Result<MatHeader> {
     {
         return Err(Error::MatVersion73);
     }
+    if bytes.starts_with(b"# Created by Octave") {
+        return Err(Error::NotMatLevel5 {
+            reason: "it is an Octave text file (the default format of Octave's save); in Octave \
+                     load it and run save('-v7', 'data.mat', ...) to write a MAT-file"
+                .into(),
+        });
+    }
     if bytes.len() < HEADER_BYTES {
         return Err(Error::NotMatLevel5 {
             reason: format!(
