@@ -531,7 +531,7 @@ pub const BYTES_PER_CANDIDATE: u64 = 64;
 /// use servolab::design::tune::{check_candidates, MAX_CANDIDATES};
 /// assert!(check_candidates(MAX_CANDIDATES).is_ok());
 /// let err = check_candidates(usize::MAX).unwrap_err().to_string();
-/// assert!(err.contains("over the limit of 8388608") && err.contains("GB at the limit"), "{err}");
+/// assert!(err.contains("over the limit of 8388608") && err.contains("537 MB at the limit"), "{err}");
 /// ```
 pub fn check_candidates(candidates: usize) -> Result<()> {
     if candidates > MAX_CANDIDATES {
