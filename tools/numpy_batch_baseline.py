@@ -22,7 +22,7 @@ T = 0.04
 
 
 def reference():
-    """The brief's 126-point cubic reference (DOMAIN.md, "Reference trajectory")."""
+    """The brief's 126-point cubic reference (`docs/domain.md`, "Reference trajectory")."""
     points = []
     for (ri, rf, tf) in [(0.0, 1000.0, 1.0), (1000.0, -1000.0, 2.0), (-1000.0, 0.0, 1.0), (0.0, 0.0, 1.0)]:
         n = int(round(tf / T))

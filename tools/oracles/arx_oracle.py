@@ -2,9 +2,9 @@
 """Independent ARX estimates for servolab's oracle test (crates/servolab/tests/arx_oracle.rs).
 
 Generates seed-shaped identification data (501 samples at T = 0.04 s) from a known model, the
-ZOH of DOMAIN.md's G2(s) = 6450/(s(s+0.4)) * wr^2/(s^2 + 2 zeta wr s + wr^2), wr = 2 pi 7.5 rad/s,
+ZOH of `docs/domain.md`'s G2(s) = 6450/(s(s+0.4)) * wr^2/(s^2 + 2 zeta wr s + wr^2), wr = 2 pi 7.5 rad/s,
 zeta = 0.03, driven by a random binary input of +-1 V (numpy default_rng, seed 2024), with white
-output noise (sigma = 2 counts) and rounding to whole encoder counts. It then fits, in DOMAIN.md's
+output noise (sigma = 2 counts) and rounding to whole encoder counts. It then fits, in `docs/domain.md`'s
 sign convention (rows k = n .. N-1),
 
 - free ARX, orders 1..6:    y(k) = sum a_i y(k-i) + sum b_j u(k-j), i, j = 1..n
@@ -137,7 +137,7 @@ def main():
         fits.append({"variant": "integrator_imposed", "order": n, "a": a, "b": b})
     fixture = {
         "generator": "tools/oracles/arx_oracle.py",
-        "description": "ZOH of G2 (DOMAIN.md), binary +-1 V input (numpy default_rng seed 2024), "
+        "description": "ZOH of G2 (`docs/domain.md`), binary +-1 V input (numpy default_rng seed 2024), "
                        "white output noise sigma 2 counts, rounded to whole counts",
         "tolerance_relative": TOLERANCE,
         "tool_versions": {

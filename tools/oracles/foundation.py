@@ -7,7 +7,7 @@ Writes crates/servolab/tests/fixtures/oracles/foundation.json. Run from the repo
 
 Tools: scipy (cont2discrete, dlsim, dfreqresp, brentq), python-control (c2d, margins, feedback).
 Every value here is computed by those libraries or by plain-Python code written independently
-of servolab (the closed loop below is a direct transcription of DOMAIN.md's loop).
+of servolab (the closed loop below is a direct transcription of `docs/domain.md`'s loop).
 """
 import json
 import math
@@ -31,7 +31,7 @@ def zoh(num, den, t):
 
 
 def trajectory():
-    """The seed's 126-point reference, from DOMAIN.md's cubic formula."""
+    """The seed's 126-point reference, from `docs/domain.md`'s cubic formula."""
     t = 0.04
     pts = [0.0]
     pos = 0.0
@@ -49,7 +49,7 @@ def trajectory():
 
 
 def brief_loop(numd, dend, ctrl_num, ctrl_den, r, limit):
-    """DOMAIN.md's loop, sample by sample: y from the plant's difference equation, e = r - y,
+    """`docs/domain.md`'s loop, sample by sample: y from the plant's difference equation, e = r - y,
     v from D(z) on e and its own unclipped past, u = clip(v)."""
     n = len(dend) - 1
     b = [0.0] * (n + 1 - len(numd)) + list(numd)  # b[i] multiplies u(k-i)

@@ -4,7 +4,7 @@
 Versions used to write the committed fixture: Python 3.11.7, numpy 2.4.6, scipy 1.17.1 (also
 recorded in the fixture).
 
-Two seed-shaped data sets (501 samples at T = 0.04 s) from the ZOH of DOMAIN.md's
+Two seed-shaped data sets (501 samples at T = 0.04 s) from the ZOH of `docs/domain.md`'s
 G1(s) = 6450/(s(s + 0.4)), with white output noise (sigma = 0.5 count) and rounding to whole
 encoder counts (numpy default_rng, seed 13):
 
@@ -13,7 +13,7 @@ encoder counts (numpy default_rng, seed 13):
 - "reversing": a +-1 V random binary input around 0.6 sin(2 pi t / 10 s), with an input of
   -0.15 sgn(velocity) V (Coulomb friction that reverses).
 
-It fits, in DOMAIN.md's sign convention over the rows k = first .. N-1, with numpy.linalg.lstsq
+It fits, in `docs/domain.md`'s sign convention over the rows k = first .. N-1, with numpy.linalg.lstsq
 (LAPACK gelsd, SVD):
 
 - offset structures:  s(k) = sum a_i s(k-i) + sum b_j u(k-j) + c

@@ -1,7 +1,7 @@
 function rms = ss_simulate(file)
   % Simulates a servolab state-space controller file (<initials>ss.m) on its own design model
   % over the brief's 126-point reference, with the +-4 V limit, and returns the RMS error in
-  % counts. Written from DOMAIN.md's Part II equations, independently of servolab; used by
+  % counts. Written from docs/domain.md's Part II equations, independently of servolab; used by
   % crates/servolab/tests/statespace_octave.rs (GNU Octave 7). Usage:
   %   addpath('tools/oracles'); printf('%.17g\n', ss_simulate('gpsss.m'))
   run(file);
@@ -70,7 +70,7 @@ function rms = ss_simulate(file)
 end
 
 function [r, rdot] = reference_trajectory(T)
-  % DOMAIN.md: cubic segments 0 -> 1000 (1 s), 1000 -> -1000 (2 s), -1000 -> 0 (1 s), hold 1 s.
+  % docs/domain.md: cubic segments 0 -> 1000 (1 s), 1000 -> -1000 (2 s), -1000 -> 0 (1 s), hold 1 s.
   r = 0; rdot = 0; pos = 0;
   targets = [1000, -1000, 0, 0]; durations = [1, 2, 1, 1];
   for s = 1:4

@@ -6,7 +6,7 @@ Writes crates/servolab/tests/fixtures/oracles/statespace.json. Run from the repo
     python3 tools/oracles/statespace.py
 
 Tools: scipy (cont2discrete, place_poles, solve_discrete_are), python-control (ctrb, obsv, acker,
-place, dlqr, dlqe), numpy. The closed loops below are plain-Python transcriptions of DOMAIN.md's
+place, dlqr, dlqe), numpy. The closed loops below are plain-Python transcriptions of `docs/domain.md`'s
 Part II equations (prediction / current / reduced estimator fed the clipped command, integral
 action with conditional integration, N-bar and trajectory feed-forward), written independently
 of servolab. The versions used are written into the fixture.
@@ -58,7 +58,7 @@ def zpoles(zeta, wn):
 
 
 def trajectory():
-    """The 126-point reference of DOMAIN.md with its velocity (counts/s)."""
+    """The 126-point reference of `docs/domain.md` with its velocity (counts/s)."""
     r, v = [0.0], [0.0]
     pos = 0.0
     for target, dur in [(1000.0, 1.0), (-1000.0, 2.0), (0.0, 1.0), (None, 1.0)]:
@@ -87,7 +87,7 @@ def nx_nu(phi, gam, h):
 
 def simulate(phi, gam, h, k, r, v, estimator=None, lgain=None, ff="nbar", ki=None, limit=4.0,
              reduced_t=None, x0=None):
-    """DOMAIN.md's Part II loop on the design model (plant = model) from x(0) = x0 (rest by
+    """`docs/domain.md`'s Part II loop on the design model (plant = model) from x(0) = x0 (rest by
     default) with the estimate starting at zero."""
     n = phi.shape[0]
     nx, nu, nv = nx_nu(phi, gam, h)

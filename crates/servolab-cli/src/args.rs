@@ -139,10 +139,10 @@ pub struct LabEvaluateArgs {
     #[command(flatten)]
     pub controller: ControllerArgs,
     /// The controller's command limit in volts (±).
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = servolab::brief::COMMAND_LIMIT_V)]
     pub limit_v: f64,
     /// Travel from the start, in counts (±), beyond which the beam hits the bumpers.
-    #[arg(long, default_value_t = 1500.0)]
+    #[arg(long, default_value_t = servolab::brief::TRAVEL_LIMIT_COUNTS)]
     pub travel_limit_counts: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -173,7 +173,7 @@ pub struct TrajectoryArgs {
     #[arg(long)]
     pub json: bool,
     /// Sample period in seconds.
-    #[arg(long, default_value_t = 0.04, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = servolab::brief::SAMPLE_TIME_S, allow_negative_numbers = true)]
     pub sample_time_s: f64,
 }
 
@@ -194,7 +194,7 @@ pub struct PlantArgs {
     #[arg(long, requires = "plant_num")]
     pub continuous: bool,
     /// Sample period in seconds.
-    #[arg(long, default_value_t = 0.04, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = servolab::brief::SAMPLE_TIME_S, allow_negative_numbers = true)]
     pub sample_time_s: f64,
 }
 
@@ -272,7 +272,7 @@ pub struct DesignArgs {
     #[arg(long)]
     pub start: Option<std::path::PathBuf>,
     /// Tuner constraint: the largest peak |v|, volts.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = servolab::brief::COMMAND_LIMIT_V)]
     pub max_peak_v: f64,
     /// Tuner constraint: the smallest gain margin, dB.
     #[arg(long, default_value_t = 6.0)]
@@ -354,7 +354,7 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub controller: ControllerArgs,
     /// Command limit in volts (±).
-    #[arg(long, default_value_t = 4.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = servolab::brief::COMMAND_LIMIT_V, allow_negative_numbers = true)]
     pub limit_v: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -621,10 +621,10 @@ pub struct GradeArgs {
     #[command(flatten)]
     pub rig: RigArgs,
     /// The command limit in volts (±).
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = servolab::brief::COMMAND_LIMIT_V)]
     pub limit_v: f64,
     /// Travel from the start, in counts (±), beyond which the beam hits the bumpers.
-    #[arg(long, default_value_t = 1500.0)]
+    #[arg(long, default_value_t = servolab::brief::TRAVEL_LIMIT_COUNTS)]
     pub travel_limit_counts: f64,
     /// Measured RMS above (1 + this) × predicted is "worse than predicted".
     #[arg(long, default_value_t = 0.25)]

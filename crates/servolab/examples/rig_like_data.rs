@@ -1,5 +1,5 @@
 //! Writes rig-like synthetic identification data (the test support's stand-alone simulation of
-//! DOMAIN.md's default rig: integrator, 2.5 s viscous lag, 7.5 Hz mode, Coulomb friction, 12-bit
+//! `docs/domain.md`'s default rig: integrator, 2.5 s viscous lag, 7.5 Hz mode, Coulomb friction, 12-bit
 //! D/A, integer encoder counts) as the JSON serialization of `ExperimentSet`, the format
 //! `servolab identify` reads until MAT loading lands.
 //!

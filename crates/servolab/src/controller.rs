@@ -1,4 +1,4 @@
-//! The six controller forms of DOMAIN.md, their D(z), PID gains and difference equations.
+//! The six controller forms of `docs/domain.md`, their D(z), PID gains and difference equations.
 //!
 //! | form | D(z) | parameters |
 //! | --- | --- | --- |
@@ -63,7 +63,7 @@ pub enum ControllerKind {
 }
 
 impl ControllerKind {
-    /// All forms, in the order of DOMAIN.md's table.
+    /// All forms, in the order of `docs/domain.md`'s table.
     pub const ALL: [ControllerKind; 6] = [
         ControllerKind::P,
         ControllerKind::Pi,
@@ -85,7 +85,7 @@ impl ControllerKind {
         }
     }
 
-    /// The parameter names, in the order of DOMAIN.md's table.
+    /// The parameter names, in the order of `docs/domain.md`'s table.
     pub fn parameter_names(self) -> &'static [&'static str] {
         match self {
             ControllerKind::P => &["K"],

@@ -29,7 +29,7 @@
 //! | Bode data, margins, step responses | [`lti`] | [`lti::frequency::frequency_response`], [`lti::margins::margins`] |
 //! | the six controller forms, with their time base | [`controller`] | [`controller::Controller`], [`controller::SampledController`] |
 //! | the loop D·G, its closed loop and stability | [`feedback`] | [`feedback::Loop`] |
-//! | model files | [`model_file`] | [`model_file::ModelFile`] |
+//! | model and controller files, atomic output | [`export`] | [`export::model_file::ModelFile`], [`export::transaction::OutputTransaction`] |
 //! | state-space design (Part II): realizations, placement, estimators, LQR, Kalman | [`statespace`] | [`statespace::design::design`] |
 //!
 //! ```
@@ -56,12 +56,11 @@ pub mod controller;
 pub mod data;
 pub mod design;
 pub mod error;
+pub mod export;
 pub mod feedback;
 pub mod identify;
 pub mod lab;
 pub mod lti;
-pub mod model_file;
-pub mod output;
 pub mod pipeline;
 pub mod poly;
 mod simd;

@@ -1,6 +1,6 @@
 //! Reference trajectories: sequences of zero-end-velocity cubic moves and holds.
 //!
-//! Each move from rᵢ to r_f in t_f seconds is the cubic of DOMAIN.md,
+//! Each move from rᵢ to r_f in t_f seconds is the cubic of `docs/domain.md`,
 //! r(t) = a₀ + a₁t + a₂t² + a₃t³ with a₀ = rᵢ, a₁ = 0, a₂ = 3(r_f − rᵢ)/t_f², a₃ = −2(r_f − rᵢ)/t_f³,
 //! so velocity is zero at both ends and the peak velocity, at mid-move, is 1.5 (r_f − rᵢ)/t_f.
 //! A hold keeps the position. A specification has no sample time of its own: it is sampled on

@@ -216,8 +216,8 @@ fn linearized_rig_equals_the_zoh_model() {
     }
 }
 
-/// The parameter → G1 mapping: (N/2π)·Kt·Ka/J and B/J, computed by hand from DOMAIN.md's
-/// table, give its 6450/(s(s + 0.4)) (DOMAIN.md rounds 6451.1 to 6450).
+/// The parameter → G1 mapping: (N/2π)·Kt·Ka/J and B/J, computed by hand from `docs/domain.md`'s
+/// table, give its 6450/(s(s + 0.4)) (`docs/domain.md` rounds 6451.1 to 6450).
 #[test]
 fn default_linear_model_is_domain_md_g1() {
     let mut p = RigParameters::default();

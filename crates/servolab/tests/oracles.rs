@@ -216,7 +216,7 @@ fn frequency_response_matches_scipy() {
 }
 
 /// The acceptance loop of issue 2 (lead a=-0.6, b=-0.92, K=0.004 on ZOH(G1)) against a plain
-/// Python transcription of DOMAIN.md's loop: RMS to 1e-9 relative, for the ±4 V limit (never
+/// Python transcription of `docs/domain.md`'s loop: RMS to 1e-9 relative, for the ±4 V limit (never
 /// saturates) and a ±0.5 V limit (saturates); outputs sample by sample to 1e-9 relative.
 #[test]
 fn brief_loop_matches_independent_transcription() {

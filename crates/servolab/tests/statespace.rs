@@ -2,7 +2,7 @@
 //!
 //! The fixture `tests/fixtures/oracles/statespace.json` is written by
 //! `tools/oracles/statespace.py` (python, numpy, scipy and python-control versions are recorded
-//! in it). Its closed loops are independent Python transcriptions of DOMAIN.md's Part II loop.
+//! in it). Its closed loops are independent Python transcriptions of `docs/domain.md`'s Part II loop.
 //! Tolerances are stated at each assertion.
 
 use nalgebra::{DMatrix, DVector};

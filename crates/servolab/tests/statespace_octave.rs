@@ -1,5 +1,5 @@
 //! The state-space lab file `<initials>ss*.m` run in GNU Octave: `tools/oracles/ss_simulate.m`
-//! (an independent transcription of DOMAIN.md's Part II loop) simulates the file and must give
+//! (an independent transcription of `docs/domain.md`'s Part II loop) simulates the file and must give
 //! the RMS servolab predicts, to 1e-9 counts. Skipped, loudly, without Octave
 //! (`scripts/install-octave.sh` installs it).
 
@@ -143,7 +143,7 @@ fn octave_simulation_of_the_lab_file_gives_the_same_rms() {
         .unwrap();
         let rms = run.metrics.rms_error_counts;
         let path = scratch(&format!("case{i}{}", mfile::file_name("gps", &d).unwrap()));
-        mfile::write(&path, &d, rms, servolab::output::Overwrite::Replace).unwrap();
+        mfile::write(&path, &d, rms, servolab::export::Overwrite::Replace).unwrap();
         let Some(octave) = octave_rms(&path) else {
             return;
         };

@@ -9,12 +9,12 @@ use servolab::controller::{Controller, ControllerKind};
 use servolab::design::analytic::AnalyticDesign;
 use servolab::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
 use servolab::design::evaluate::DesignEvaluation;
-use servolab::design::files::{DesignFile, MFile};
 use servolab::design::targets::PoleTarget;
 use servolab::design::tune::{Constraints, ParameterBox, Robustness, Sampling, TuneOptions};
+use servolab::export::controller_files::{DesignFile, MFile};
+use servolab::export::model_file::ModelFile;
+use servolab::export::transaction::OutputTransaction;
 use servolab::lti::{Discrete, TransferFunction};
-use servolab::model_file::ModelFile;
-use servolab::output::Overwrite;
 use servolab::pipeline::stages::{DesignInputs, design_by_placement, design_by_tuning};
 use servolab::pipeline::{DesignOutcome, TuningSummary};
 use servolab::simulate::LoopOptions;
@@ -42,17 +42,18 @@ struct DesignReport<'a> {
 }
 
 pub fn run(args: &DesignArgs) -> Result<()> {
-    // The folder is made (and proved writable) before any work, as `servolab run` does, and
-    // removed again if the command fails.
-    let created = super::run::prepare_output_dir(&args.output_dir)?;
-    let outcome = design_into(args);
-    if outcome.is_err() {
-        super::run::remove_created(&created);
-    }
-    outcome
+    // The output transaction is opened (the place proved writable) before any work, as
+    // `servolab run` does; a failure leaves the folder as it was, or absent if it was.
+    let transaction = OutputTransaction::begin(&args.output_dir).with_context(|| {
+        format!(
+            "cannot prepare the output folder {}",
+            args.output_dir.display()
+        )
+    })?;
+    design_into(args, transaction)
 }
 
-fn design_into(args: &DesignArgs) -> Result<()> {
+fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> {
     let kind: ControllerKind = args.kind.parse()?;
     let plant = plant_from_args(&args.plant)?;
     let reference = reference_for(&plant)?;
@@ -61,7 +62,7 @@ fn design_into(args: &DesignArgs) -> Result<()> {
         plant.sample_time_s(),
         ContentFractions::default(),
     )?;
-    let (m_path, json_path, overwrite) = output_paths(args, kind)?;
+    let (m_path, json_path) = output_paths(args, kind)?;
     let wn = args
         .wn
         .unwrap_or(bandwidth.suggested_natural_frequency_rad_s);
@@ -96,18 +97,22 @@ fn design_into(args: &DesignArgs) -> Result<()> {
         );
     };
     let t = plant.sample_time_s();
-    MFile::new(controller, Some(rms))
-        .write(&m_path, t, overwrite)
-        .with_context(|| format!("cannot write {}", m_path.display()))?;
-    DesignFile::new(
+    let m_text = MFile::new(controller, Some(rms)).to_text(t);
+    let json_text = DesignFile::new(
         controller,
         outcome.method,
         plant.clone(),
         (rms, peak, chatter),
         outcome.rule.clone(),
     )
-    .write(&json_path, overwrite)
-    .with_context(|| format!("cannot write {}", json_path.display()))?;
+    .to_json();
+    let names = [file_name(&m_path)?, file_name(&json_path)?];
+    transaction
+        .commit([
+            (Path::new(&names[0]), m_text.as_bytes()),
+            (Path::new(&names[1]), json_text.as_bytes()),
+        ])
+        .with_context(|| format!("cannot write into {}", args.output_dir.display()))?;
     let mut out = std::io::stdout().lock();
     let files = [
         m_path.display().to_string(),
@@ -131,12 +136,12 @@ fn design_into(args: &DesignArgs) -> Result<()> {
     Ok(())
 }
 
-/// The `.m` and JSON paths in the output folder, and whether existing files may be replaced
-/// (an existing one without `--force` is an error before any work).
+/// The `.m` and JSON paths in the output folder (an existing one without `--force` is an
+/// error before any work).
 fn output_paths(
     args: &DesignArgs,
     kind: ControllerKind,
-) -> Result<(std::path::PathBuf, std::path::PathBuf, Overwrite)> {
+) -> Result<(std::path::PathBuf, std::path::PathBuf)> {
     let m_name = MFile::file_name(&args.initials, kind)?;
     let json_name = m_name.replace(".m", ".json");
     let (m_path, json_path) = (
@@ -153,12 +158,15 @@ fn output_paths(
             }
         }
     }
-    let overwrite = if args.force {
-        Overwrite::Replace
-    } else {
-        Overwrite::Refuse
-    };
-    Ok((m_path, json_path, overwrite))
+    Ok((m_path, json_path))
+}
+
+/// The file name of an output path.
+fn file_name(path: &Path) -> Result<String> {
+    Ok(path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .context("an output file needs a name")?)
 }
 
 /// The brief's reference at the plant's sample time.

@@ -7,14 +7,14 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::controller::Controller;
 use servolab::data::ExperimentSet;
-use servolab::design::files::MFile;
+use servolab::export::controller_files::MFile;
+use servolab::export::{Overwrite, write_atomic};
 use servolab::lab::evaluate::{EvaluationOptions, LabEvaluation, TravelCheck, evaluate_on_rig};
 use servolab::lab::experiment::{
     ExperimentKind, ExperimentSidecar, run_lab_experiments_of, sidecar_path,
 };
 use servolab::lab::rig::RigParameters;
 use servolab::lti::Discrete;
-use servolab::output::{Overwrite, write_atomic};
 use servolab::simulate::{LoopMetrics, LoopSamples};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
@@ -44,7 +44,7 @@ fn print_rig(args: &RigArgs) -> Result<()> {
 /// The rig named on the command line: the default, a TOML rig file or a sidecar's rig.
 pub(crate) fn base_rig(args: &RigArgs) -> Result<(RigParameters, String)> {
     let Some(path) = &args.rig else {
-        return Ok((RigParameters::default(), "default rig (DOMAIN.md)".into()));
+        return Ok((RigParameters::default(), "the default virtual rig".into()));
     };
     let rig = if path.extension().is_some_and(|e| e == "json") {
         let text = std::fs::read_to_string(path)

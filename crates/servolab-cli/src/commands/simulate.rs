@@ -6,8 +6,8 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::brief;
 use servolab::controller::{Controller, ControllerKind, SampledController};
-use servolab::design::files::MFile;
 use servolab::design::stated_time::stated_sample_time_s;
+use servolab::export::controller_files::MFile;
 use servolab::feedback::Loop;
 use servolab::lti::discretize::{Discretization, discretize};
 use servolab::lti::{Discrete, TransferFunction};
@@ -98,7 +98,7 @@ impl LinearStability {
 /// The plant named on the command line (model file or coefficients), or ZOH(G1).
 pub fn plant_from_args(args: &PlantArgs) -> Result<TransferFunction<Discrete>> {
     if let Some(path) = &args.model {
-        let file = servolab::model_file::ModelFile::read(path)
+        let file = servolab::export::model_file::ModelFile::read(path)
             .with_context(|| format!("cannot use {} as the plant model", path.display()))?;
         return Ok(file.plant);
     }

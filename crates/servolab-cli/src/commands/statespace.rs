@@ -8,7 +8,6 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 use servolab::lti::TransferFunction;
-use servolab::output::Overwrite;
 use servolab::simulate::LoopMetrics;
 use servolab::statespace::analysis::RankReport;
 use servolab::statespace::controller::StateSpaceController;
@@ -322,17 +321,22 @@ fn write_file(
     d: &Design,
     rms: f64,
 ) -> Result<PathBuf> {
-    let created = super::run::prepare_output_dir(dir)?;
-    let path = dir.join(mfile::file_name(&args.initials, d)?);
-    let overwrite = if args.force {
-        Overwrite::Replace
-    } else {
-        Overwrite::Refuse
-    };
-    if let Err(e) = mfile::write(&path, d, rms, overwrite) {
-        super::run::remove_created(&created);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
+    // Through the output transaction, as `run` and `design` write: a failure leaves the folder
+    // as it was.
+    let name = mfile::file_name(&args.initials, d)?;
+    let path = dir.join(&name);
+    if path.exists() && !args.force {
+        anyhow::bail!(
+            "{} exists; servolab will not overwrite it (pass --force to replace it)",
+            path.display()
+        );
     }
+    let transaction = servolab::export::transaction::OutputTransaction::begin(dir)
+        .with_context(|| format!("cannot prepare the output folder {}", dir.display()))?;
+    let text = mfile::to_text(d, rms);
+    transaction
+        .commit([(std::path::Path::new(&name), text.as_bytes())])
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(path)
 }
 

@@ -1,7 +1,7 @@
 //! Every design compared: one table, the predicted-against-measured discussion from its
 //! numbers, and the RMS-against-peak-command trade-off.
 
-use servolab::design::files::DesignMethod;
+use servolab::export::controller_files::DesignMethod;
 use servolab::pipeline::RunResult;
 
 use super::{Figures, lab_label, method_name};

@@ -2,7 +2,7 @@
 //! rig with the missed specifications, the root locus on the labelled ζ/ωn grid with the step
 //! response, the Bode diagram with its margins, and the run on the trajectory.
 
-use servolab::design::files::DesignMethod;
+use servolab::export::controller_files::DesignMethod;
 use servolab::pipeline::{DesignOutcome, RunResult};
 use servolab::simulate::LoopSamples;
 

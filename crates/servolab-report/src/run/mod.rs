@@ -21,7 +21,7 @@ mod trajectory;
 
 use std::path::PathBuf;
 
-use servolab::design::files::DesignMethod;
+use servolab::export::controller_files::DesignMethod;
 use servolab::pipeline::{LabRig, OutputFile, RunResult};
 
 use crate::error::Result;

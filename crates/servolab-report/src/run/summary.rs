@@ -2,7 +2,7 @@
 //! controllers with every missed specification flagged, the files to hand in and what to try
 //! next. Each sentence is made from the figures of the table beside it.
 
-use servolab::design::files::{DesignMethod, MFile};
+use servolab::export::controller_files::{DesignMethod, MFile};
 use servolab::identify::structure::{Method, Variant};
 use servolab::pipeline::{DataSource, DesignOutcome, LabRig, RunResult};
 

@@ -5,8 +5,11 @@
 //! (s), the input u (V) and the output y (counts). Construction validates everything a later
 //! stage relies on and names the variable and sample when something is wrong:
 //!
-//! - all four vectors have the same length, at least [`MIN_SAMPLES`];
-//! - every value is finite;
+//! - all four vectors have the same length, at least [`MIN_SAMPLES`] and at most
+//!   [`MAX_SAMPLES`] (100 000: the brief's data have 501; longer data are refused with a clear
+//!   message rather than fitted for minutes);
+//! - every value is finite (and, for a user's file, plausible as volts and counts:
+//!   [`ExperimentSet::check_plausible_scale`], applied by [`load_experiment_file`]);
 //! - the indices are whole numbers increasing by one;
 //! - the times equal k·T to within 1e-6·T (MATLAB's `t = k*T` and `t = (0:N)*T` both pass);
 //! - T is finite and positive, and the same for every experiment.
@@ -120,6 +123,19 @@ impl Experiment {
                 ));
             }
         }
+        if n > MAX_SAMPLES {
+            return Err(invalid(
+                &name,
+                "input",
+                None,
+                format!(
+                    "has {n} samples; servolab identifies at most {MAX_SAMPLES} per experiment \
+                     (its least squares and output-error fits run in time proportional to the \
+                     samples, and the brief's data have 501); cut the data to a part of at \
+                     most {MAX_SAMPLES} samples"
+                ),
+            ));
+        }
         if n < MIN_SAMPLES {
             return Err(invalid(
                 &name,
@@ -139,7 +155,10 @@ impl Experiment {
                     &name,
                     variable,
                     Some(i),
-                    format!("is {}; remove or repair that sample", values[i]),
+                    format!(
+                        "is {}; remove or repair that sample",
+                        crate::error::compact(values[i])
+                    ),
                 ));
             }
         }
@@ -254,6 +273,17 @@ impl ExperimentSet {
         })
     }
 
+    /// Refuses magnitudes that cannot be volts and encoder counts: |u| above
+    /// [`MAX_ABS_INPUT_V`] or |y| above [`MAX_ABS_OUTPUT_COUNTS`] (wrong units or scaling, e.g. y
+    /// × 1e300). [`load_experiment_file`] applies it to every user file; the set type itself
+    /// holds any finite values, so files round-trip whatever they contain.
+    pub fn check_plausible_scale(&self) -> Result<()> {
+        for e in &self.experiments {
+            check_scale(&e.name, &e.input_v, &e.output_counts)?;
+        }
+        Ok(())
+    }
+
     /// The common sample period, seconds.
     pub fn sample_time_s(&self) -> f64 {
         self.sample_time_s
@@ -283,6 +313,36 @@ impl ExperimentSet {
     }
 }
 
+/// Most samples an experiment may have (module doc: a clear refusal instead of minutes of work).
+pub const MAX_SAMPLES: usize = 100_000;
+/// Largest |input| accepted, volts: far above any servo amplifier's input (the brief's is ±5 V).
+pub const MAX_ABS_INPUT_V: f64 = 1e3;
+/// Largest |output| accepted, counts: 250 000 revolutions of a 4000-count encoder.
+pub const MAX_ABS_OUTPUT_COUNTS: f64 = 1e9;
+
+/// Refuses data whose magnitudes cannot be volts and encoder counts (wrong units or scaling).
+fn check_scale(experiment: &str, input_v: &[f64], output_counts: &[f64]) -> Result<()> {
+    for (variable, values, limit, unit) in [
+        ("input", input_v, MAX_ABS_INPUT_V, "V"),
+        ("output", output_counts, MAX_ABS_OUTPUT_COUNTS, "counts"),
+    ] {
+        if let Some(i) = values.iter().position(|v| v.abs() > limit) {
+            return Err(invalid(
+                experiment,
+                variable,
+                Some(i),
+                format!(
+                    "is {} {unit}, beyond the plausible ±{} {unit}; check the data's units and \
+                     scaling (inputs in volts, outputs in encoder counts)",
+                    crate::error::compact(values[i]),
+                    crate::error::compact(limit)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_sample_time(experiment: &str, sample_time_s: f64) -> Result<()> {
     if sample_time_s.is_finite() && sample_time_s > 0.0 {
         Ok(())
@@ -291,7 +351,10 @@ fn check_sample_time(experiment: &str, sample_time_s: f64) -> Result<()> {
             experiment,
             "T",
             None,
-            format!("is {sample_time_s}; the sample period must be finite and above zero"),
+            format!(
+                "is {}; the sample period must be finite and above zero",
+                crate::error::compact(sample_time_s)
+            ),
         ))
     }
 }

@@ -1,5 +1,6 @@
 //! Controller design: root locus, pole targets, analytic designs, bandwidth, automatic tuning,
-//! and controller files (the batch evaluator behind the tuner is [`crate::simulate::batch`]).
+//! (the batch evaluator behind the tuner is [`crate::simulate::batch`]; controller files are in
+//! [`crate::export`]).
 //!
 //! Design sees only models (a [`TransferFunction<Discrete>`](crate::lti::TransferFunction) or a
 //! set of them), never the virtual rig. The stages, each with one entry point:
@@ -12,12 +13,10 @@
 //! | the reference's bandwidth | [`bandwidth`] | [`bandwidth::trajectory_bandwidth`] |
 //! | evaluation of one design | [`evaluate`] | [`evaluate::evaluate_design`] |
 //! | automatic tuning | [`tune`] | [`tune::tune`] |
-//! | `.m` and JSON controller files | [`files`] | [`files::MFile`], [`files::DesignFile`] |
 
 pub mod analytic;
 pub mod bandwidth;
 pub mod evaluate;
-pub mod files;
 pub mod root_locus;
 pub mod stated_time;
 pub mod targets;

@@ -46,7 +46,7 @@ mod tests {
     fn the_writers_statement_is_read_back() {
         let lead = crate::brief::default_lead();
         for t in [0.04, 0.02, 1.0 / 30.0] {
-            let text = crate::design::files::MFile::new(lead, Some(1.0)).to_text(t);
+            let text = crate::export::controller_files::MFile::new(lead, Some(1.0)).to_text(t);
             assert_eq!(stated_sample_time_s(&text), Some(t), "{text}");
         }
         assert_eq!(

@@ -1,6 +1,6 @@
 //! Pole targets: a damping ratio ζ and natural frequency ωn mapped to the z-plane, and back.
 //!
-//! A continuous-time pair s = −ζωn ± jωn√(1 − ζ²) maps to z = e^{sT} (DOMAIN.md, "Controllers").
+//! A continuous-time pair s = −ζωn ± jωn√(1 − ζ²) maps to z = e^{sT} (`docs/domain.md`, "Controllers").
 //! The inverse, [`damping_and_frequency`], takes the principal logarithm s = ln(z)/T, so it is
 //! exact for poles whose damped frequency is below the Nyquist frequency π/T. A real pole
 //! 0 < z < 1 has ζ = 1; a pole on the negative real axis reads as ωd = π/T.

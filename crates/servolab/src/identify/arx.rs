@@ -1,4 +1,4 @@
-//! ARX least squares in DOMAIN.md's sign convention, with covariance and the MATLAB criteria.
+//! ARX least squares in `docs/domain.md`'s sign convention, with covariance and the MATLAB criteria.
 //!
 //! [`fit_arx`] (MATLAB `arx`) stacks the regression rows of every segment (k = first row … N−1
 //! of each, so no row straddles two experiments), scales each column to unit 2-norm and solves by

@@ -1,7 +1,7 @@
 //! Which friction term the data need, and the friction the identification found, in volts of
 //! equivalent input.
 //!
-//! DOMAIN.md: with one-way rotation (the brief's biased inputs) Coulomb friction is a constant
+//! `docs/domain.md`: with one-way rotation (the brief's biased inputs) Coulomb friction is a constant
 //! torque, so a constant term ([`FrictionTerm::Offset`]) is what the data can tell apart; with a
 //! velocity that reverses, friction acts as −Fc·sgn(ω) ([`FrictionTerm::Coulomb`]). A Coulomb
 //! column on one-way data would equal the offset column up to the rest samples, so

@@ -85,7 +85,7 @@ pub struct FittedModel {
     pub method: Method,
     /// Its structure.
     pub structure: ModelStructure,
-    /// Fitted denominator coefficients in DOMAIN.md's sign: A (free) or A' (imposed), lag 1 first.
+    /// Fitted denominator coefficients in `docs/domain.md`'s sign: A (free) or A' (imposed), lag 1 first.
     pub a: Vec<f64>,
     /// Standard deviations of `a`.
     pub a_std_dev: Vec<f64>,

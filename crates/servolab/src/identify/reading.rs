@@ -1,6 +1,6 @@
 //! The continuous-time reading of an identified G(z): K/(s(τs + 1)), the modes, and d2c.
 //!
-//! DOMAIN.md expects current → velocity K/(Js + B) times an integrator, perhaps with a beam mode.
+//! `docs/domain.md` expects current → velocity K/(Js + B) times an integrator, perhaps with a beam mode.
 //! [`read_continuous`] reads that out of the poles, each mapped by the inverse of the ZOH pole
 //! map, s = ln(z)/T (exact for a ZOH model):
 //!

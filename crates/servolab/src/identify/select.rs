@@ -14,7 +14,7 @@
 //!
 //! If no model is sensible at all, the best-scoring model is recommended, with that said. The user can override the choice by label (`--choose oe4i`).
 //!
-//! A model **makes physical sense** (DOMAIN.md: current → velocity K/(Js + B) and an integrator,
+//! A model **makes physical sense** (`docs/domain.md`: current → velocity K/(Js + B) and an integrator,
 //! perhaps a beam mode) when
 //!
 //! - a real pole lies within [`INTEGRATOR_TOLERANCE`] (0.01) of z = 1: the integrator;
@@ -25,7 +25,7 @@
 //!   nothing but fit noise, so the order is too high;
 //! - the DC velocity gain K is finite and non-zero;
 //! - no **real zero above z = 1** unless the data insist: a real zero z₀ > 1 is not physical for
-//!   this plant (DOMAIN.md; it is what unmodelled one-way friction leaves in a linear fit), so
+//!   this plant (`docs/domain.md`; it is what unmodelled one-way friction leaves in a linear fit), so
 //!   it disqualifies unless the data insist, which takes both: the zero is above 1 at 99 %
 //!   confidence, z₀ − [`ZERO_CONFIDENCE_Z`]·σ(z₀) > 1 (σ(z₀) by the delta method:
 //!   ∂z₀/∂bⱼ = −z₀^(nb−j) / B'(z₀) on B(z) = b₁ z^(nb−1) + … + b_nb with the fit's b

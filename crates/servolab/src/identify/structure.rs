@@ -1,7 +1,7 @@
 //! Model structures (order, integrator, input terms, delay) and the estimation data they are fitted
 //! on (experiments, sample range, regression segments).
 //!
-//! A [`ModelStructure`] of order n is, in DOMAIN.md's sign convention,
+//! A [`ModelStructure`] of order n is, in `docs/domain.md`'s sign convention,
 //!
 //! - [`Variant::Free`]: `y(k) = a1 y(k-1) + … + an y(k-n) + b1 u(k-nk) + … + bnb u(k-nk-nb+1)`,
 //!   with nb = n input terms by default;
@@ -29,7 +29,7 @@
 //!
 //! The input delay nk (≥ 1, default 1) shifts every input term; nk + nb − 1 may not exceed n, so
 //! the order stays the denominator degree. Least squares uses the rows k = n … N−1 of each segment
-//! (DOMAIN.md), and a row never straddles two experiments.
+//! (`docs/domain.md`), and a row never straddles two experiments.
 
 use serde::{Deserialize, Serialize};
 

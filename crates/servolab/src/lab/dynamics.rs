@@ -24,7 +24,7 @@
 //! A classic Karnopp band |ω| < Δ would leave a slow creep at the band's velocity and a
 //! tuning constant Δ; the hybrid form has neither.
 //!
-//! **Structural mode**: as G2 of DOMAIN.md, the mode acts on the *measured* angle:
+//! **Structural mode**: as G2 of `docs/domain.md`, the mode acts on the *measured* angle:
 //! ψ'' = ωr² (θ − ψ) − 2ζ ωr ψ', and the encoder reads ψ. (A physical two-inertia model would
 //! also put the mode's zeros into the motor's torque balance; G2 is what the issue's linear
 //! consistency check and the identification experiments are specified against, so it is
@@ -46,7 +46,7 @@
 //!
 //! (the mode factor only with the mode on, the lag only with the lagging current loop), and the
 //! sampled rig equals the ZOH model of G(s) times z^(−delay). With the defaults,
-//! (N/2π)·Kt·Ka/J = 636.62 · 0.228 / 0.0225 = 6451 counts/(V s²) and B/J = 0.4 1/s: DOMAIN.md's
+//! (N/2π)·Kt·Ka/J = 636.62 · 0.228 / 0.0225 = 6451 counts/(V s²) and B/J = 0.4 1/s: `docs/domain.md`'s
 //! G1 = 6450/(s(s + 0.4)), rounded.
 //!
 //! ```
@@ -501,7 +501,7 @@ pub fn simulate_open_loop(parameters: &RigParameters, input_v: &[f64]) -> Result
 /// use servolab::lab::rig::{RigParameters, StructuralModeModel};
 /// let mut rig = RigParameters::default();
 /// rig.structural_mode.model = StructuralModeModel::None;
-/// let g1 = linear_model(&rig).unwrap(); // ≈ 6450/(s(s + 0.4)), DOMAIN.md's G1
+/// let g1 = linear_model(&rig).unwrap(); // ≈ 6450/(s(s + 0.4)), `docs/domain.md`'s G1
 /// assert!((g1.numerator().descending()[0] - 6450.0).abs() < 2.0);
 /// ```
 pub fn linear_model(parameters: &RigParameters) -> Result<TransferFunction<Continuous>> {

@@ -8,7 +8,7 @@
 //!
 //! | module | what | entry point |
 //! | --- | --- | --- |
-//! | [`rig`] | parameters, defaults (DOMAIN.md), TOML, validation, `--vary` | [`rig::RigParameters`] |
+//! | [`rig`] | parameters, defaults (`docs/domain.md`), TOML, validation, `--vary` | [`rig::RigParameters`] |
 //! | [`dynamics`] | D/A, ZOH, amplifier, stick-slip motor, beam mode, encoder; RK4 | [`dynamics::Rig`] |
 //! | [`experiment`] | the seed's three identification experiments | [`experiment::run_experiments`] |
 //! | [`evaluate`] | a controller on the rig over the trajectory | [`evaluate::evaluate_on_rig`] |

@@ -1,7 +1,7 @@
 //! The virtual rig's parameters: physical names and units, defaults, TOML loading, validation
 //! and seeded variation.
 //!
-//! [`RigParameters::default`] is DOMAIN.md's "Default virtual rig". Every value can be overridden
+//! [`RigParameters::default`] is `docs/domain.md`'s "Default virtual rig". Every value can be overridden
 //! from a TOML file that names only what it changes; an unknown key is an error (a misspelt key
 //! must not silently leave the default in place):
 //!
@@ -182,7 +182,7 @@ impl Default for Friction {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StructuralModeModel {
-    /// The measured angle is the shaft angle through ωr²/(s² + 2ζωr s + ωr²) (G2 of DOMAIN.md).
+    /// The measured angle is the shaft angle through ωr²/(s² + 2ζωr s + ωr²) (G2 of `docs/domain.md`).
     OnMeasuredAngle,
     /// The measured angle is the shaft angle.
     None,
@@ -596,7 +596,7 @@ mod tests {
     fn defaults_are_domain_md_and_valid() {
         let rig = RigParameters::default();
         rig.validate().unwrap();
-        // Brush friction ≈ 0.15 V / 0.20 V of command (DOMAIN.md): T / (Kt·Ka).
+        // Brush friction ≈ 0.15 V / 0.20 V of command (`docs/domain.md`): T / (Kt·Ka).
         let nm_per_v = rig.motor.torque_constant_n_m_per_a * rig.amplifier.gain_a_per_v;
         assert!((rig.friction.coulomb_n_m / nm_per_v - 0.1535).abs() < 1e-3);
         assert!((rig.friction.static_n_m / nm_per_v - 0.1974).abs() < 1e-3);

@@ -27,7 +27,7 @@
 //! use servolab::lti::discretize::{discretize, Discretization};
 //! let g1 = TransferFunction::continuous(&[6450.0], &[1.0, 0.4, 0.0]).unwrap();
 //! let g = discretize(&g1, 0.04, Discretization::ZeroOrderHold).unwrap();
-//! // DOMAIN.md: about (5.13 z + 5.11)/((z - 1)(z - 0.9841)).
+//! // `docs/domain.md`: about (5.13 z + 5.11)/((z - 1)(z - 0.9841)).
 //! let num = g.numerator().descending();
 //! assert!((num[0] - 5.1326).abs() < 1e-4 && (num[1] - 5.1053).abs() < 1e-4);
 //! ```

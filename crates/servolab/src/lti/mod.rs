@@ -12,7 +12,7 @@
 //!   have equal coefficients;
 //! - only proper systems exist (numerator degree ≤ denominator degree): the constructors reject
 //!   improper ones;
-//! - the ARX form of DOMAIN.md, `G(z) = (b1 z⁻¹ + … + bn z⁻ⁿ) / (1 − a1 z⁻¹ − … − an z⁻ⁿ)`, is
+//! - the ARX form of `docs/domain.md`, `G(z) = (b1 z⁻¹ + … + bn z⁻ⁿ) / (1 − a1 z⁻¹ − … − an z⁻ⁿ)`, is
 //!   [`TransferFunction::from_arx`] (note the minus signs: a1 ≈ 2 for a double integrator).
 //!
 //! ```
@@ -289,7 +289,7 @@ impl TransferFunction<Discrete> {
         )
     }
 
-    /// G(z) from the ARX coefficients of DOMAIN.md:
+    /// G(z) from the ARX coefficients of `docs/domain.md`:
     /// `y(k) = a1 y(k-1) + … + an y(k-n) + b1 u(k-1) + … + bm u(k-m)`, i.e.
     /// `G(z) = (b1 z⁻¹ + … + bm z⁻ᵐ) / (1 − a1 z⁻¹ − … − an z⁻ⁿ)`.
     ///
@@ -319,7 +319,7 @@ impl TransferFunction<Discrete> {
         Self::discrete(&num, &den, sample_time_s)
     }
 
-    /// The ARX coefficients `(a, b)` of this model in DOMAIN.md's sign convention, both of length
+    /// The ARX coefficients `(a, b)` of this model in `docs/domain.md`'s sign convention, both of length
     /// n = denominator degree (the inverse of [`TransferFunction::from_arx`]). A biproper model
     /// has no ARX form and is an error.
     pub fn to_arx(&self) -> Result<(Vec<f64>, Vec<f64>)> {

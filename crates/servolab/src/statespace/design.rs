@@ -1,7 +1,7 @@
 //! The state-space design: state feedback (pole placement or LQR), optional integral action,
 //! reference input and estimator, in one [`Design`] from one [`DesignSpec`].
 //!
-//! Integral action augments the state with x_I(k+1) = x_I(k) + y(k) − r(k) (DOMAIN.md): the
+//! Integral action augments the state with x_I(k+1) = x_I(k) + y(k) − r(k) (`docs/domain.md`): the
 //! augmented system is z = [x; x_I], Φa = [[Φ, 0], [H, 1]], Γa = [Γ; 0], and the gain [K, Ki] is
 //! placed (n + 1 poles) or found by `dlqr` (n + 1 weights, the integrator's last), with
 //! anti-windup by conditional integration ([`AntiWindup`]). The reference then enters through the

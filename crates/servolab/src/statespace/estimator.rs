@@ -2,7 +2,7 @@
 //! poles or from the steady-state Kalman filter.
 //!
 //! Every estimator is fed the applied (clipped) command u(k − 1) and the measurement y(k) and
-//! gives x̂(k) for the control law of sample k (DOMAIN.md, Part II):
+//! gives x̂(k) for the control law of sample k (`docs/domain.md`, Part II):
 //! - prediction: x̂(k) = Φ x̂(k−1) + Γ u(k−1) + Lp (y(k−1) − H x̂(k−1)); error poles eig(Φ − Lp H);
 //! - current: x̄(k) = Φ x̂(k−1) + Γ u(k−1), x̂(k) = x̄(k) + Lc (y(k) − H x̄(k)); error poles
 //!   eig(Φ − Lc H Φ). Lp = Φ Lc relates the two forms (MATLAB `dlqe` returns Lc = M,

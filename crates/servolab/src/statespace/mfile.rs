@@ -18,7 +18,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
-use crate::output::{Overwrite, write_atomic};
+use crate::export::{Overwrite, write_atomic};
 use crate::statespace::design::{AntiWindup, Design, Feedforward};
 use crate::statespace::estimator::{EstimatorDesign, EstimatorKind, GainForm, ReducedPartition};
 use crate::statespace::reference::{nbar, ramp_states};

@@ -6,7 +6,7 @@
 //!   counts/s); [`physical_from_continuous`] generalizes it to any constant-numerator G(s) with
 //!   states [y, ẏ, …].
 //! - [`motor_with_mode`]: x = [θ, ω, y, ẏ], the measured angle y following the motor angle through
-//!   ωr²/(s² + 2ζωr s + ωr²) (DOMAIN.md: the mode acts on the measured angle).
+//!   ωr²/(s² + 2ζωr s + ωr²) (`docs/domain.md`: the mode acts on the measured angle).
 //! - [`controller_canonical`] and [`observer_canonical`] of G(z) = (b₁zⁿ⁻¹ + … + bₙ)/(zⁿ + a₁zⁿ⁻¹ +
 //!   … + aₙ), Franklin, Powell & Workman's forms.
 //! - [`position_velocity`]: any 2-state realization of a type-1 plant in the coordinates where a

@@ -6,8 +6,8 @@
 //! - The ramp states: a steady ramp r(k) = r₀ + v·kT with a constant command u = Nu r + Nc v is the
 //!   state x = Nx r + Nv v, where [[I − Φ, −Γ], [H, 0]] [Nv; Nc] = [−Nx T; 0] (the same matrix).
 //!   So the reference's states are x_r(k) = Nx r(k) + Nv ṙ(k) in any coordinates; in the physical
-//!   [θ, ω] coordinates Nx = [1, 0] and Nv = [0, 1], i.e. x_r = [r, ṙ] (DOMAIN.md).
-//! - Trajectory feed-forward (DOMAIN.md): u_ff(k) = Γ⁺ (x_r(k+1) − Φ x_r(k)) with Γ⁺ = (ΓᵀΓ)⁻¹Γᵀ,
+//!   [θ, ω] coordinates Nx = [1, 0] and Nv = [0, 1], i.e. x_r = [r, ṙ] (`docs/domain.md`).
+//! - Trajectory feed-forward (`docs/domain.md`): u_ff(k) = Γ⁺ (x_r(k+1) − Φ x_r(k)) with Γ⁺ = (ΓᵀΓ)⁻¹Γᵀ,
 //!   the least-squares command that moves the model from x_r(k) to x_r(k+1), and
 //!   u = u_ff − K (x̂ − x_r). After the last sample the reference holds (ṙ = 0).
 //! - Friction feed-forward: + F·sign(ṙ(k)) volts, F the identified Coulomb level expressed as

@@ -9,7 +9,7 @@
 //! against 1e-12 and X against scipy's `solve_discrete_are`.
 //!
 //! [`dlqr`]: K = (R + ΓᵀXΓ)⁻¹ΓᵀXΦ minimizes Σ xᵀQx + uᵀRu with u = −Kx (MATLAB `dlqr`).
-//! [`bryson_weights`]: Q = diag(1/xᵢ,max²), R = 1/u_max² (DOMAIN.md).
+//! [`bryson_weights`]: Q = diag(1/xᵢ,max²), R = 1/u_max² (`docs/domain.md`).
 //! [`kalman`]: the steady-state filter for w entering through Γ (variance Qw, V²) and measurement
 //! noise of variance Rv (counts²); it returns both gain forms (see [`KalmanGains`]).
 
@@ -243,7 +243,7 @@ pub struct KalmanNoise {
 }
 
 impl Default for KalmanNoise {
-    /// w: 0.15 V standard deviation (about the brush friction level, DOMAIN.md); v: the ±½-count
+    /// w: 0.15 V standard deviation (about the brush friction level, `docs/domain.md`); v: the ±½-count
     /// encoder quantization, variance 1/12 count².
     fn default() -> Self {
         KalmanNoise {

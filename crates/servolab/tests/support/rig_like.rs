@@ -1,11 +1,11 @@
 //! Rig-like synthetic identification data, for tests only (identification never sees a rig).
 //!
-//! A small stand-alone simulation of DOMAIN.md's default rig, written here so that the
+//! A small stand-alone simulation of `docs/domain.md`'s default rig, written here so that the
 //! identification tests do not depend on `servolab::lab`: inertia J = 0.0225 kg m², torque
 //! constant 0.0912 N m/A, viscous friction 0.009 N m s/rad (τ = 2.5 s), Coulomb / static friction
 //! 0.035 / 0.045 N m with stick–slip, a PWM current amplifier of 2.5 A/V clipping at ±5 V and
 //! ±12 A, a 12-bit D/A over ±5 V, a 7.5 Hz mode with ζ = 0.03 on the measured angle, and a
-//! 4000-count encoder read as whole counts (floor). Its linear part is G2 of DOMAIN.md.
+//! 4000-count encoder read as whole counts (floor). Its linear part is G2 of `docs/domain.md`.
 //!
 //! Integration: symplectic Euler at 200 substeps per sample (h = 0.2 ms; h·ω_r ≈ 0.01), with the
 //! motor stuck whenever it stops and the motor torque is within the static friction.

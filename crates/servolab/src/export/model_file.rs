@@ -23,7 +23,7 @@
 //! proper (a sampled plant always is). `source` is optional provenance.
 //!
 //! ```
-//! use servolab::model_file::ModelFile;
+//! use servolab::export::model_file::ModelFile;
 //! let g = servolab::brief::g1_zoh(0.04).unwrap();
 //! let text = ModelFile::new("nominal G1", g.clone(), None).unwrap().to_json();
 //! assert_eq!(ModelFile::from_json(&text).unwrap().plant, g);
@@ -35,8 +35,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::export::{Overwrite, write_atomic};
 use crate::lti::{Discrete, TransferFunction};
-use crate::output::{Overwrite, write_atomic};
 
 /// The `format` value of a model file.
 pub const MODEL_FORMAT: &str = "servolab-model";
@@ -154,10 +154,25 @@ impl ModelFile {
 
     /// Reads a model file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        let bytes = std::fs::read(path).map_err(|e| Error::Io {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
+        let Ok(text) = String::from_utf8(bytes.clone()) else {
+            let found = if bytes.starts_with(b"MATLAB") {
+                "a MAT-file (data, not a model); make a model from it with servolab identify \
+                 data.mat -o model.json"
+            } else {
+                "a binary file (a model file is JSON text)"
+            };
+            return Err(Error::InFile {
+                path: path.to_path_buf(),
+                source: Box::new(Error::WrongFileKind {
+                    expected: MODEL_FORMAT.into(),
+                    found: found.into(),
+                }),
+            });
+        };
         Self::from_json(&text).map_err(|e| match e {
             Error::MalformedFile { kind, reason } => Error::MalformedFile {
                 kind: format!("{kind} {}", path.display()),
