@@ -163,10 +163,9 @@ fn output_paths(
 
 /// The file name of an output path.
 fn file_name(path: &Path) -> Result<String> {
-    Ok(path
-        .file_name()
+    path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .context("an output file needs a name")?)
+        .context("an output file needs a name")
 }
 
 /// The brief's reference at the plant's sample time.
