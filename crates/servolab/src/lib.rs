@@ -12,9 +12,9 @@
 //! | --- | --- | --- |
 //! | the brief's constants (T, ±4 V, G1, the reference) | [`brief`] | [`brief::time_base`], [`brief::g1`] |
 //! | identification data (MAT, CSV) | [`data`] | [`load_experiment_file`] |
-//! | system identification | [`identify`] | [`identify()`] |
+//! | system identification | [`identify`](mod@identify) | [`identify()`] |
 //! | reference trajectory | [`trajectory`] | [`build_trajectory`] |
-//! | controller design (pole placement, tuning) | [`design`] | [`design()`], [`tune`] |
+//! | controller design (pole placement, tuning) | [`design`](mod@design) | [`design()`], [`tune`] |
 //! | the brief's closed loop (one run, many candidates) | [`simulate`] | [`simulate_closed_loop`] |
 //! | the virtual rig (evaluation only) | [`lab`] | [`evaluate_on_rig`] |
 //! | the whole job | [`pipeline`] | [`run_pipeline`] |

@@ -11,7 +11,7 @@
 //!    identification experiments (random binary, random normal, a 1.5 V step), which are written
 //!    to MAT bytes and read back, so they travel the same path as a user's `data.mat`. The rig's
 //!    parameters go to a sidecar, never into the data.
-//! 2. **Identification** ([`crate::identify`]) of every order and variant, and the recommended
+//! 2. **Identification** ([`crate::identify`](mod@crate::identify)) of every order and variant, and the recommended
 //!    (or chosen) model. The tuners' model set is that model plus, with
 //!    [`config::ModelSetChoice::Validated`], the other sensible models within the rule's tolerance.
 //! 3. **Trajectory** and its Fourier content; the suggested ωn is the pole-placement target's
@@ -21,7 +21,7 @@
 //!    model (margins, Bode, step, root locus, the trajectory run: the *predicted* RMS). The tuned
 //!    forms go smallest first (PD, lead, PID, PIDlead); each tuner refines, besides its global
 //!    stage's best, the form's pole-placement design and the tuned designs of the forms it
-//!    contains ([`Controller::embed_in`], the integrator-cancelling zero at z = 1 − 10⁻⁴), so a
+//!    contains ([`crate::controller::Controller::embed_in`], the integrator-cancelling zero at z = 1 − 10⁻⁴), so a
 //!    PIDlead is no worse than the lead inside it (up to the tuner's gain back-off of a start).
 //! 5. **Lab**: every design on the virtual rig ([`crate::lab`]): the *measured* RMS. Only this
 //!    stage and the data stage see the rig; identification and design see data and models.

@@ -20,7 +20,7 @@ pub trait Lane: Copy {
     fn abs(self) -> Self;
     /// Lane-wise [`clip`] to ±`limit`.
     fn clip(self, limit: f64) -> Self;
-    /// Lane-wise [`max`] (`other` where `other > self`).
+    /// Lane-wise maximum (`other` where `other > self`).
     fn max(self, other: Self) -> Self;
     /// 1 where `self > limit`, else 0.
     fn above(self, limit: f64) -> Self;
