@@ -24,7 +24,6 @@ fn data_at_twenty_milliseconds_runs_on_one_time_base() {
     let out = d.join("out");
     let printed = run_ok(&[
         "run",
-        "-q",
         "--data",
         data_arg,
         "--config",
