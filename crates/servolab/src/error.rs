@@ -127,6 +127,17 @@ pub enum Error {
         reason: String,
     },
 
+    /// A kernel was asked to run with an instruction set this processor does not have.
+    #[error(
+        "this processor has no {requested} instructions (it has {available}); pick one of those"
+    )]
+    InstructionSetUnavailable {
+        /// The set asked for.
+        requested: String,
+        /// The sets the processor has.
+        available: String,
+    },
+
     /// A parameter outside its valid range (a generic range check).
     #[error("{name} = {} is out of range: {expected}", compact(*value))]
     OutOfRange {

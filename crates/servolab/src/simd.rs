@@ -8,6 +8,8 @@
 
 use serde::Serialize;
 
+use crate::error::{Error, Result};
+
 /// The instruction sets the SIMD kernels can be run with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -43,4 +45,19 @@ pub fn available_instruction_sets() -> &'static [InstructionSet] {
 /// The instruction set the SIMD kernels use on this processor: the widest available.
 pub fn instruction_set() -> InstructionSet {
     available_instruction_sets()[0]
+}
+
+/// Checks that the processor has `set`.
+///
+/// # Errors
+/// [`Error::InstructionSetUnavailable`] naming the sets it has.
+pub(crate) fn require(set: InstructionSet) -> Result<()> {
+    if available_instruction_sets().contains(&set) {
+        Ok(())
+    } else {
+        Err(Error::InstructionSetUnavailable {
+            requested: format!("{set:?}"),
+            available: format!("{:?}", available_instruction_sets()),
+        })
+    }
 }

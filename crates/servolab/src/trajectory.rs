@@ -159,8 +159,10 @@ pub fn build_trajectory(spec: &TrajectorySpec, time_base: Discrete) -> Result<Tr
         }
         let steps = whole_steps(duration, t).ok_or_else(|| {
             invalid(&format!(
-                "segment {}: duration {duration:.6} s is not a positive whole multiple of T = {t} s",
-                index + 1
+                "segment {}: duration {} s is not a positive whole multiple of T = {} s",
+                index + 1,
+                crate::error::compact(duration),
+                crate::error::compact(t)
             ))
         })?;
         let delta = target - position;

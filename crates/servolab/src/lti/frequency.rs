@@ -27,7 +27,7 @@ use crate::error::{Error, Result};
 use crate::lti::lane_math;
 use crate::lti::{TimeBase, TransferFunction};
 pub use crate::simd::InstructionSet;
-use crate::simd::{available_instruction_sets, instruction_set};
+use crate::simd::instruction_set;
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -140,13 +140,7 @@ pub fn frequency_response_with<T: TimeBase>(
     system: &TransferFunction<T>,
     omega_rad_s: &[f64],
 ) -> Result<FrequencyResponse> {
-    if !available_instruction_sets().contains(&set) {
-        return Err(Error::OutOfRange {
-            name: format!("instruction set {set:?}"),
-            value: f64::NAN,
-            expected: format!("one this processor has: {:?}", available_instruction_sets()),
-        });
-    }
+    crate::simd::require(set)?;
     check_grid(omega_rad_s)?;
     let n = omega_rad_s.len();
     let mut magnitude_db = vec![0.0; n];
@@ -460,6 +454,7 @@ fn arg_deg(c: Complex64) -> f64 {
 mod tests {
     use super::*;
     use crate::lti::TransferFunction;
+    use crate::simd::available_instruction_sets;
 
     #[test]
     fn first_order_lag_in_closed_form() {

@@ -159,13 +159,7 @@ impl BatchEvaluator {
     /// The same evaluator running its kernel with `set` instead of the widest one detected
     /// (to compare them: all give identical numbers); a set the processor lacks is an error.
     pub fn with_instruction_set(mut self, set: InstructionSet) -> Result<Self> {
-        if !available_instruction_sets().contains(&set) {
-            return Err(Error::OutOfRange {
-                name: format!("instruction set {set:?}"),
-                value: f64::NAN,
-                expected: format!("one this processor has: {:?}", available_instruction_sets()),
-            });
-        }
+        crate::simd::require(set)?;
         self.instruction_set = set;
         Ok(self)
     }

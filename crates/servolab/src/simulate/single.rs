@@ -361,17 +361,36 @@ impl Sink<f64> for BoundSink {
     }
 }
 
-/// The sink that stores every sample and stops at the divergence bound.
+/// The four slots of one stored sample: y, e, v and u.
+type Slots<'a> = std::iter::Zip<
+    std::iter::Zip<std::slice::IterMut<'a, f64>, std::slice::IterMut<'a, f64>>,
+    std::iter::Zip<std::slice::IterMut<'a, f64>, std::slice::IterMut<'a, f64>>,
+>;
+
+/// The sink that stores every sample and stops at the divergence bound. It walks the four
+/// signals with one zipped iterator (the kernel records samples in order from 0), so a sample
+/// costs four stores and one end test; indexing each signal by `k` would cost a bounds test per
+/// signal and reloads of the vectors' lengths, which the compiler cannot keep in registers
+/// across the stores.
 pub(crate) struct StoringSink<'a> {
-    samples: &'a mut LoopSamples,
+    slots: Slots<'a>,
     bound: f64,
     bound_v: f64,
 }
 
 impl<'a> StoringSink<'a> {
     pub(crate) fn new(samples: &'a mut LoopSamples, options: &LoopOptions) -> Self {
+        let LoopSamples {
+            output_counts,
+            error_counts,
+            unclipped_command_v,
+            command_v,
+            ..
+        } = samples;
+        let measured = output_counts.iter_mut().zip(error_counts.iter_mut());
+        let commands = unclipped_command_v.iter_mut().zip(command_v.iter_mut());
         StoringSink {
-            samples,
+            slots: measured.zip(commands),
             bound: options.divergence_bound_counts,
             bound_v: options.divergence_bound_v,
         }
@@ -380,15 +399,9 @@ impl<'a> StoringSink<'a> {
 
 impl Sink<f64> for StoringSink<'_> {
     #[inline(always)]
-    fn record(&mut self, k: usize, y: f64, e: f64, v: f64, u: f64) -> bool {
-        let s = &mut *self.samples;
-        if k < s.output_counts.len()
-            && k < s.error_counts.len()
-            && k < s.unclipped_command_v.len()
-            && k < s.command_v.len()
-        {
-            (s.output_counts[k], s.error_counts[k]) = (y, e);
-            (s.unclipped_command_v[k], s.command_v[k]) = (v, u);
+    fn record(&mut self, _k: usize, y: f64, e: f64, v: f64, u: f64) -> bool {
+        if let Some(((yo, eo), (vo, uo))) = self.slots.next() {
+            (*yo, *eo, *vo, *uo) = (y, e, v, u);
         }
         !within(y, v, self.bound, self.bound_v)
     }
