@@ -8,9 +8,9 @@ use serde::Serialize;
 use servolab::data::ExperimentSet;
 use servolab::export::Overwrite;
 use servolab::identify::{
-    DataSelection, FrictionChoice, Identification, IdentifiedModel, IdentifyOptions,
-    ImposedInputTerms, Method, OrderRange, OutputErrorRefinement, Role, SampleRange, SelectionRule,
-    TableRow, Traces, Variants, format_complex, identify,
+    ContinuousReading, DataSelection, FittedModel, FrictionChoice, Identification, IdentifiedModel,
+    IdentifyOptions, ImposedInputTerms, Method, OrderRange, OutputErrorRefinement, Role,
+    SampleRange, SelectionRule, TableRow, Traces, Variants, format_complex, identify,
 };
 
 use crate::args::{FrictionArg, IdentifyArgs, InputTermsChoice, TracesChoice};
@@ -210,34 +210,7 @@ fn print_text(
     )?;
     print_model(out, m)?;
     print_friction(out, id)?;
-    if !id.cross_validation.is_empty() {
-        writeln!(out, "the other ways round ({}):", m.label)?;
-        for c in &id.cross_validation {
-            match &c.failure {
-                Some(reason) => writeln!(out, "  fit on {}: {reason}", c.estimation_experiment)?,
-                None => {
-                    let results: Vec<String> = c
-                        .results
-                        .iter()
-                        .map(|r| {
-                            format!(
-                                "{} velocity {} % / position {} %",
-                                r.experiment,
-                                percent(r.velocity_fit_pct),
-                                percent(r.simulation_fit_pct)
-                            )
-                        })
-                        .collect();
-                    writeln!(
-                        out,
-                        "  fit on {:<8} → {}",
-                        c.estimation_experiment,
-                        results.join("; ")
-                    )?;
-                }
-            }
-        }
-    }
+    print_cross_validation(out, id)?;
     writeln!(out, "in words:")?;
     for sentence in &id.explanation {
         writeln!(out, "  {sentence}")?;
@@ -245,6 +218,41 @@ fn print_text(
     match written {
         Some(path) => writeln!(out, "model written to {path} (use it with --model {path})")?,
         None => writeln!(out, "model not written (add -o model.json to write it)")?,
+    }
+    Ok(())
+}
+
+/// The recommended structure fitted on each other experiment and scored on the rest.
+fn print_cross_validation(out: &mut impl Write, id: &Identification) -> Result<()> {
+    if id.cross_validation.is_empty() {
+        return Ok(());
+    }
+    let m = id.recommended();
+    writeln!(out, "the other ways round ({}):", m.label)?;
+    for c in &id.cross_validation {
+        match &c.failure {
+            Some(reason) => writeln!(out, "  fit on {}: {reason}", c.estimation_experiment)?,
+            None => {
+                let results: Vec<String> = c
+                    .results
+                    .iter()
+                    .map(|r| {
+                        format!(
+                            "{} velocity {} % / position {} %",
+                            r.experiment,
+                            percent(r.velocity_fit_pct),
+                            percent(r.simulation_fit_pct)
+                        )
+                    })
+                    .collect();
+                writeln!(
+                    out,
+                    "  fit on {:<8} → {}",
+                    c.estimation_experiment,
+                    results.join("; ")
+                )?;
+            }
+        }
     }
     Ok(())
 }
@@ -354,6 +362,32 @@ fn print_model(out: &mut impl Write, m: &IdentifiedModel) -> Result<()> {
     };
     writeln!(out, "  structure  {}, {method}", f.structure.describe())?;
     writeln!(out, "  G(z)       {}", f.plant)?;
+    print_coefficients(out, f)?;
+    let list = |v: &[_]| -> String {
+        if v.is_empty() {
+            "none".into()
+        } else {
+            v.iter()
+                .map(|z| format_complex(*z))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    writeln!(out, "  poles      {}", list(&m.poles_z))?;
+    writeln!(out, "  zeros      {}", list(&m.zeros_z))?;
+    print_reading(out, &m.reading)?;
+    print_validation(out, m)?;
+    for w in &m.warnings {
+        writeln!(out, "  warning    {w}")?;
+    }
+    if !m.physical.sensible {
+        writeln!(out, "  not physical: {}", m.physical.reasons.join("; "))?;
+    }
+    Ok(())
+}
+
+/// The fitted coefficients with their standard deviations, and the friction term's.
+fn print_coefficients(out: &mut impl Write, f: &FittedModel) -> Result<()> {
     let coefficients = |name: &str, v: &[f64], sd: &[f64]| -> String {
         v.iter()
             .zip(sd)
@@ -389,19 +423,11 @@ fn print_model(out: &mut impl Write, m: &IdentifiedModel) -> Result<()> {
             fr.equivalent_input_std_dev_v
         )?;
     }
-    let list = |v: &[_]| -> String {
-        if v.is_empty() {
-            "none".into()
-        } else {
-            v.iter()
-                .map(|z| format_complex(*z))
-                .collect::<Vec<_>>()
-                .join(", ")
-        }
-    };
-    writeln!(out, "  poles      {}", list(&m.poles_z))?;
-    writeln!(out, "  zeros      {}", list(&m.zeros_z))?;
-    let r = &m.reading;
+    Ok(())
+}
+
+/// The model read as K/(s(τs + 1)), its integrator and the modes it carries.
+fn print_reading(out: &mut impl Write, r: &ContinuousReading) -> Result<()> {
     match (r.velocity_gain_counts_per_s_per_v, r.time_constant_s) {
         (Some(k), Some(tau)) => writeln!(
             out,
@@ -425,6 +451,11 @@ fn print_model(out: &mut impl Write, m: &IdentifiedModel) -> Result<()> {
             mode.natural_frequency_hz, mode.natural_frequency_rad_s, mode.damping_ratio
         )?;
     }
+    Ok(())
+}
+
+/// The model's scores on each experiment, its residual tests and its step check.
+fn print_validation(out: &mut impl Write, m: &IdentifiedModel) -> Result<()> {
     for v in &m.validation {
         let role = match v.role {
             Role::Estimation => "estimation",
@@ -465,12 +496,6 @@ fn print_model(out: &mut impl Write, m: &IdentifiedModel) -> Result<()> {
                 percent(s.final_velocity_error_pct)
             )?;
         }
-    }
-    for w in &m.warnings {
-        writeln!(out, "  warning    {w}")?;
-    }
-    if !m.physical.sensible {
-        writeln!(out, "  not physical: {}", m.physical.reasons.join("; "))?;
     }
     Ok(())
 }

@@ -108,84 +108,16 @@ impl Experiment {
     ) -> Result<Self> {
         let name = name.into();
         check_sample_time(&name, sample_time_s)?;
-        let n = input_v.len();
-        for (variable, len) in [
-            ("sample index", sample_index.len()),
-            ("time", time_s.len()),
-            ("output", output_counts.len()),
-        ] {
-            if len != n {
-                return Err(invalid(
-                    &name,
-                    variable,
-                    None,
-                    format!("has {len} samples but the input has {n}; all four must be equal"),
-                ));
-            }
-        }
-        if n > MAX_SAMPLES {
-            return Err(invalid(
-                &name,
-                "input",
-                None,
-                format!(
-                    "has {n} samples; servolab identifies at most {MAX_SAMPLES} per experiment \
-                     (its least squares and output-error fits run in time proportional to the \
-                     samples, and the brief's data have 501); cut the data to a part of at \
-                     most {MAX_SAMPLES} samples"
-                ),
-            ));
-        }
-        if n < MIN_SAMPLES {
-            return Err(invalid(
-                &name,
-                "input",
-                None,
-                format!("has {n} samples; at least {MIN_SAMPLES} are needed"),
-            ));
-        }
+        check_lengths(&name, &sample_index, &time_s, &input_v, &output_counts)?;
         for (variable, values) in [
             ("sample index", &sample_index),
             ("time", &time_s),
             ("input", &input_v),
             ("output", &output_counts),
         ] {
-            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                return Err(invalid(
-                    &name,
-                    variable,
-                    Some(i),
-                    format!(
-                        "is {}; remove or repair that sample",
-                        crate::error::compact(values[i])
-                    ),
-                ));
-            }
+            check_finite(&name, variable, values)?;
         }
-        for i in 0..n {
-            let k = sample_index[i];
-            if k.fract() != 0.0 || (i > 0 && k != sample_index[i - 1] + 1.0) {
-                return Err(invalid(
-                    &name,
-                    "sample index",
-                    Some(i),
-                    format!("is {k}; indices must be whole numbers increasing by one"),
-                ));
-            }
-            let expected = k * sample_time_s;
-            if (time_s[i] - expected).abs() > 1e-6 * sample_time_s {
-                return Err(invalid(
-                    &name,
-                    "time",
-                    Some(i),
-                    format!(
-                        "is {} s but k·T = {expected} s (k = {k}, T = {sample_time_s} s); the \
-                         times must be the sample instants",
-                        time_s[i]
-                    ),
-                ));
-            }
-        }
+        check_instants(&name, &sample_index, &time_s, sample_time_s)?;
         Ok(Experiment {
             name,
             sample_index,
@@ -336,6 +268,103 @@ fn check_scale(experiment: &str, input_v: &[f64], output_counts: &[f64]) -> Resu
                      scaling (inputs in volts, outputs in encoder counts)",
                     crate::error::compact(values[i]),
                     crate::error::compact(limit)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses columns of unequal length, or a length outside [`MIN_SAMPLES`]..=[`MAX_SAMPLES`].
+fn check_lengths(
+    name: &str,
+    sample_index: &[f64],
+    time_s: &[f64],
+    input_v: &[f64],
+    output_counts: &[f64],
+) -> Result<()> {
+    let n = input_v.len();
+    for (variable, len) in [
+        ("sample index", sample_index.len()),
+        ("time", time_s.len()),
+        ("output", output_counts.len()),
+    ] {
+        if len != n {
+            return Err(invalid(
+                name,
+                variable,
+                None,
+                format!("has {len} samples but the input has {n}; all four must be equal"),
+            ));
+        }
+    }
+    if n > MAX_SAMPLES {
+        return Err(invalid(
+            name,
+            "input",
+            None,
+            format!(
+                "has {n} samples; servolab identifies at most {MAX_SAMPLES} per experiment \
+                 (its least squares and output-error fits run in time proportional to the \
+                 samples, and the brief's data have 501); cut the data to a part of at \
+                 most {MAX_SAMPLES} samples"
+            ),
+        ));
+    }
+    if n < MIN_SAMPLES {
+        return Err(invalid(
+            name,
+            "input",
+            None,
+            format!("has {n} samples; at least {MIN_SAMPLES} are needed"),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses the first value that is NaN or infinite, naming its sample.
+fn check_finite(name: &str, variable: &str, values: &[f64]) -> Result<()> {
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            name,
+            variable,
+            Some(i),
+            format!(
+                "is {}; remove or repair that sample",
+                crate::error::compact(values[i])
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses indices that are not whole numbers increasing by one, or times that are not k·T.
+fn check_instants(
+    name: &str,
+    sample_index: &[f64],
+    time_s: &[f64],
+    sample_time_s: f64,
+) -> Result<()> {
+    for i in 0..sample_index.len() {
+        let k = sample_index[i];
+        if k.fract() != 0.0 || (i > 0 && k != sample_index[i - 1] + 1.0) {
+            return Err(invalid(
+                name,
+                "sample index",
+                Some(i),
+                format!("is {k}; indices must be whole numbers increasing by one"),
+            ));
+        }
+        let expected = k * sample_time_s;
+        if (time_s[i] - expected).abs() > 1e-6 * sample_time_s {
+            return Err(invalid(
+                name,
+                "time",
+                Some(i),
+                format!(
+                    "is {} s but k·T = {expected} s (k = {k}, T = {sample_time_s} s); the \
+                     times must be the sample instants",
+                    time_s[i]
                 ),
             ));
         }

@@ -92,6 +92,7 @@ use crate::error::{Error, Result};
 use crate::export::model_file::{ModelFile, ModelSource};
 use structure::{describe_segments, regression_rows};
 use table::table_row;
+use validate::measured_traces;
 
 /// Orders lowest … highest (inclusive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -431,17 +432,7 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
             reason: "no model structure was requested".into(),
         }));
     }
-    let validation_names: Vec<String> = set
-        .experiments()
-        .iter()
-        .map(|e| e.name().to_string())
-        .filter(|n| !selection.experiments.contains(n))
-        .collect();
-    let basis = if validation_names.is_empty() {
-        ValidationBasis::EstimationDataOnly
-    } else {
-        ValidationBasis::IndependentExperiments
-    };
+    let (validation_names, basis) = validation_experiments(set, &selection);
     let settings = ValidationSettings {
         residual_lags: options.residual_lags,
         keep_traces: options.traces != Traces::Off,
@@ -452,14 +443,7 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         .collect::<Result<_>>()?;
     let recommendation = recommend_among(&mut models, options)?;
     if options.traces == Traces::Recommended {
-        for m in models
-            .iter_mut()
-            .filter(|m| m.label != recommendation.label)
-        {
-            for v in &mut m.validation {
-                v.traces = None;
-            }
-        }
+        drop_traces_except(&mut models, &recommendation.label);
     }
     let table = models
         .iter()
@@ -488,20 +472,41 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         failures,
         recommendation,
         cross_validation,
-        measured: if options.traces == Traces::Off {
-            Vec::new()
-        } else {
-            set.experiments()
-                .iter()
-                .map(|e| measured_traces(e, t))
-                .collect()
-        },
+        measured: measured_traces(set, options.traces),
         friction,
         mode_model_label: mode_model,
         explanation: Vec::new(),
     };
     id.explanation = explain(&id);
     Ok(id)
+}
+
+/// The experiments not used for estimation, and whether the scores are therefore independent.
+fn validation_experiments(
+    set: &ExperimentSet,
+    selection: &DataSelection,
+) -> (Vec<String>, ValidationBasis) {
+    let names: Vec<String> = set
+        .experiments()
+        .iter()
+        .map(|e| e.name().to_string())
+        .filter(|n| !selection.experiments.contains(n))
+        .collect();
+    let basis = if names.is_empty() {
+        ValidationBasis::EstimationDataOnly
+    } else {
+        ValidationBasis::IndependentExperiments
+    };
+    (names, basis)
+}
+
+/// Keeps the simulated traces of the model labelled `keep` only ([`Traces::Recommended`]).
+fn drop_traces_except(models: &mut [IdentifiedModel], keep: &str) {
+    for m in models.iter_mut().filter(|m| m.label != keep) {
+        for v in &mut m.validation {
+            v.traces = None;
+        }
+    }
 }
 
 /// The zero test's second half ([`select::demote_unneeded_zeros`]), then the rule.
@@ -766,20 +771,4 @@ fn cross_fits(
             }
         })
         .collect()
-}
-
-fn measured_traces(e: &crate::data::Experiment, sample_time_s: f64) -> MeasuredTraces {
-    let y = e.output_counts();
-    let t = e.time_s();
-    MeasuredTraces {
-        experiment: e.name().to_string(),
-        time_s: t.to_vec(),
-        input_v: e.input_v().to_vec(),
-        output_counts: y.to_vec(),
-        velocity_time_s: t[1..].to_vec(),
-        velocity_counts_per_s: y
-            .windows(2)
-            .map(|w| (w[1] - w[0]) / sample_time_s)
-            .collect(),
-    }
 }

@@ -261,21 +261,16 @@ impl<'a> Problem<'a> {
                 }
                 s_hat[k] = v;
                 if jacobian {
-                    for p in 0..d {
-                        let mut g = if p < na {
+                    let regressor = |p: usize| {
+                        if p < na {
                             s_hat[k - 1 - p]
                         } else if p < na + nb {
                             seg.input_v[k - nk - (p - na)]
                         } else {
                             w_at(k)
-                        };
-                        for i in 0..na {
-                            if k - 1 - i >= first {
-                                g += a[i] * sens[(k - 1 - i) * d + p];
-                            }
                         }
-                        sens[k * d + p] = g;
-                    }
+                    };
+                    sensitivity_row(&mut sens, k, d, first, a, regressor);
                 }
                 let predicted = if integrate {
                     y_hat += v;
@@ -299,6 +294,29 @@ impl<'a> Problem<'a> {
             }
         }
         Some((r, jm))
+    }
+}
+
+/// Row k of the simulation's sensitivities (row-major, `d` per row):
+/// ∂ŝ(k)/∂θ_p = φ_p(k) + Σᵢ aᵢ ∂ŝ(k−1−i)/∂θ_p, where φ_p is the regressor `regressor(p)` and
+/// rows before `first` (initial conditions from data) have none.
+#[inline]
+fn sensitivity_row(
+    sens: &mut [f64],
+    k: usize,
+    d: usize,
+    first: usize,
+    a: &[f64],
+    regressor: impl Fn(usize) -> f64,
+) {
+    for p in 0..d {
+        let mut g = regressor(p);
+        for (i, ai) in a.iter().enumerate() {
+            if k - 1 - i >= first {
+                g += ai * sens[(k - 1 - i) * d + p];
+            }
+        }
+        sens[k * d + p] = g;
     }
 }
 

@@ -511,23 +511,7 @@ pub fn recommend(
     let best = best_of(true).or_else(|| best_of(false));
     let threshold = best.map(|b| b - rule.tolerance_pct);
     if let Some(label) = choice {
-        let Some(c) = candidates.iter().find(|c| c.label == label) else {
-            return Err(Error::UnknownModel {
-                label: label.into(),
-                available: candidates
-                    .iter()
-                    .map(|c| c.label.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            });
-        };
-        return Ok(Recommendation {
-            label: c.label.clone(),
-            basis: RecommendationBasis::UserChoice,
-            best_score_pct: best,
-            threshold_pct: threshold,
-            explanation: format!("{} was chosen by the user", c.label),
-        });
+        return user_choice(candidates, label, best, threshold);
     }
     let by_order_then_score = |a: &&Candidate, b: &&Candidate| {
         a.order.cmp(&b.order).then(
@@ -536,13 +520,7 @@ pub fn recommend(
                 .total_cmp(&a.score_pct.unwrap_or(f64::MIN)),
         )
     };
-    let by_score = |a: &&Candidate, b: &&Candidate| {
-        a.score_pct
-            .unwrap_or(f64::MIN)
-            .total_cmp(&b.score_pct.unwrap_or(f64::MIN))
-    };
     let within = |c: &&Candidate| matches!((c.score_pct, threshold), (Some(s), Some(t)) if s >= t);
-    let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2} %"));
     if let Some(c) = candidates
         .iter()
         .filter(|c| c.sensible)
@@ -559,11 +537,51 @@ pub fn recommend(
                  score {} (its score: {})",
                 c.label,
                 rule.tolerance_pct,
-                fmt(best),
-                fmt(c.score_pct)
+                score_text(best),
+                score_text(c.score_pct)
             ),
         });
     }
+    best_outside_rule(candidates, best, threshold)
+}
+
+/// The user's choice, if it names a candidate.
+fn user_choice(
+    candidates: &[Candidate],
+    label: &str,
+    best: Option<f64>,
+    threshold: Option<f64>,
+) -> Result<Recommendation> {
+    let Some(c) = candidates.iter().find(|c| c.label == label) else {
+        return Err(Error::UnknownModel {
+            label: label.into(),
+            available: candidates
+                .iter()
+                .map(|c| c.label.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+    };
+    Ok(Recommendation {
+        label: c.label.clone(),
+        basis: RecommendationBasis::UserChoice,
+        best_score_pct: best,
+        threshold_pct: threshold,
+        explanation: format!("{} was chosen by the user", c.label),
+    })
+}
+
+/// When no sensible model is within the tolerance: the best sensible one, else the best of all.
+fn best_outside_rule(
+    candidates: &[Candidate],
+    best: Option<f64>,
+    threshold: Option<f64>,
+) -> Result<Recommendation> {
+    let by_score = |a: &&Candidate, b: &&Candidate| {
+        a.score_pct
+            .unwrap_or(f64::MIN)
+            .total_cmp(&b.score_pct.unwrap_or(f64::MIN))
+    };
     let (pick, basis, why) = match candidates.iter().filter(|c| c.sensible).max_by(by_score) {
         Some(c) => (
             c,
@@ -586,8 +604,17 @@ pub fn recommend(
         basis,
         best_score_pct: best,
         threshold_pct: threshold,
-        explanation: format!("{}: {why} (score {})", pick.label, fmt(pick.score_pct)),
+        explanation: format!(
+            "{}: {why} (score {})",
+            pick.label,
+            score_text(pick.score_pct)
+        ),
     })
+}
+
+/// A score for the explanation: `96.50 %`, or `n/a`.
+fn score_text(v: Option<f64>) -> String {
+    v.map_or("n/a".to_string(), |v| format!("{v:.2} %"))
 }
 
 #[cfg(test)]

@@ -39,6 +39,8 @@
 
 use serde::Serialize;
 
+use super::{MeasuredTraces, Traces};
+
 use crate::error::Result;
 use crate::identify::model::FittedModel;
 use crate::identify::structure::{Method, Segment};
@@ -434,6 +436,37 @@ fn step_comparison(
         model_final_velocity_counts_per_s: model,
         final_velocity_error_pct: (measured != 0.0).then(|| 100.0 * (model / measured - 1.0)),
     })
+}
+
+/// The measured traces of every experiment, unless `traces` is [`Traces::Off`].
+pub(super) fn measured_traces(
+    set: &crate::data::ExperimentSet,
+    traces: Traces,
+) -> Vec<MeasuredTraces> {
+    if traces == Traces::Off {
+        return Vec::new();
+    }
+    let t = set.sample_time_s();
+    set.experiments()
+        .iter()
+        .map(|e| experiment_traces(e, t))
+        .collect()
+}
+
+fn experiment_traces(e: &crate::data::Experiment, sample_time_s: f64) -> MeasuredTraces {
+    let y = e.output_counts();
+    let t = e.time_s();
+    MeasuredTraces {
+        experiment: e.name().to_string(),
+        time_s: t.to_vec(),
+        input_v: e.input_v().to_vec(),
+        output_counts: y.to_vec(),
+        velocity_time_s: t[1..].to_vec(),
+        velocity_counts_per_s: y
+            .windows(2)
+            .map(|w| (w[1] - w[0]) / sample_time_s)
+            .collect(),
+    }
 }
 
 #[cfg(test)]

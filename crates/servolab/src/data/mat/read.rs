@@ -324,22 +324,7 @@ impl<'a> View<'a> {
                 reason: SkipReason::Unnamed,
             }));
         }
-        let flags_tag = self.tag(start, end)?;
-        if flags_tag.data_type != MatDataType::Uint32 || flags_tag.len() != 8 {
-            return Err(self.fail(
-                start,
-                format!(
-                    "the array flags must be 8 bytes of miUINT32, not {} bytes of {}",
-                    flags_tag.len(),
-                    flags_tag.data_type.mi_name()
-                ),
-            ));
-        }
-        let flags = self.u32_at(flags_tag.data_start);
-        let class_code = (flags & 0xff) as u8;
-        let class = MatClass::from_code(class_code)
-            .ok_or_else(|| self.fail(start, format!("unknown array class {class_code}")))?;
-        let bits = (flags >> 8) & 0xff;
+        let (flags_tag, class, bits) = self.array_flags(start, end)?;
         if class == MatClass::Opaque {
             // MATLAB's objects (string, table, datetime, …): a name, the type system and the
             // class name, then the object's own data; no dimensions. Skipped, like char.
@@ -363,20 +348,8 @@ impl<'a> View<'a> {
                 reason,
             }))
         };
-        if name.is_empty() {
-            return skip(SkipReason::Unnamed);
-        }
-        if class == MatClass::Sparse {
-            return skip(SkipReason::Sparse);
-        }
-        if !class.is_numeric() {
-            return skip(SkipReason::NotNumeric);
-        }
-        if bits & COMPLEX_FLAG != 0 {
-            return skip(SkipReason::Complex);
-        }
-        if bits & LOGICAL_FLAG != 0 {
-            return skip(SkipReason::Logical);
+        if let Some(reason) = skip_reason(&name, class, bits) {
+            return skip(reason);
         }
         let real_tag = self.tag(name_tag.next, end)?;
         if real_tag.next != end {
@@ -397,6 +370,28 @@ impl<'a> View<'a> {
             compressed,
             rounded_values,
         }))
+    }
+
+    /// Reads the array flags that open an `miMATRIX` at `start`: their tag, the class and the
+    /// flag bits (complex, logical).
+    fn array_flags(&self, start: usize, end: usize) -> Result<(Tag, MatClass, u32)> {
+        let flags_tag = self.tag(start, end)?;
+        if flags_tag.data_type != MatDataType::Uint32 || flags_tag.len() != 8 {
+            return Err(self.fail(
+                start,
+                format!(
+                    "the array flags must be 8 bytes of miUINT32, not {} bytes of {}",
+                    flags_tag.len(),
+                    flags_tag.data_type.mi_name()
+                ),
+            ));
+        }
+        let flags = self.u32_at(flags_tag.data_start);
+        let class_code = (flags & 0xff) as u8;
+        let class = MatClass::from_code(class_code)
+            .ok_or_else(|| self.fail(start, format!("unknown array class {class_code}")))?;
+        let bits = (flags >> 8) & 0xff;
+        Ok((flags_tag, class, bits))
     }
 
     fn dimensions(&self, tag: &Tag) -> Result<Vec<usize>> {
@@ -642,6 +637,24 @@ fn convert(bytes: &[u8], ty: MatDataType, order: ByteOrder) -> (Vec<f64>, usize)
         }
         // Callers pass numeric types only (numeric_size() is Some).
         _ => (Vec::new(), 0),
+    }
+}
+
+/// Why a named array is skipped rather than read: no name, sparse, not numeric, complex or
+/// logical; `None` for a real numeric array.
+fn skip_reason(name: &str, class: MatClass, bits: u32) -> Option<SkipReason> {
+    if name.is_empty() {
+        Some(SkipReason::Unnamed)
+    } else if class == MatClass::Sparse {
+        Some(SkipReason::Sparse)
+    } else if !class.is_numeric() {
+        Some(SkipReason::NotNumeric)
+    } else if bits & COMPLEX_FLAG != 0 {
+        Some(SkipReason::Complex)
+    } else if bits & LOGICAL_FLAG != 0 {
+        Some(SkipReason::Logical)
+    } else {
+        None
     }
 }
 
