@@ -186,6 +186,22 @@ fn check_report(html: &str, library: &servolab::pipeline::RunResult) {
         assert!(ids.iter().any(|i| i == id), "missing section {id}: {ids:?}");
     }
     assert_eq!(ids[0], "summary", "the results come first");
+    // Every model's "physically sensible" and "residuals in words" sentences (computed by the
+    // core) are printed in the selection section.
+    let selection: String = doc
+        .select(&select("section#selection td"))
+        .map(|td| td.text().collect::<String>())
+        .collect::<Vec<_>>()
+        .join("\n");
+    for row in &library.identification.table {
+        for words in [&row.sensible_in_words, &row.residuals_in_words] {
+            assert!(
+                selection.lines().any(|cell| cell == words.as_str()),
+                "{}: '{words}' is not a cell of the selection section",
+                row.label
+            );
+        }
+    }
     let design_parts = doc
         .select(&select("section#designs details"))
         .filter(|d| {

@@ -50,7 +50,11 @@ pub(super) fn data_section(r: &RunResult, figures: &mut Figures) -> Result<Secti
     Ok(Section::new("data", "Identification data", blocks))
 }
 
-/// The order table, the score by order and the chosen model's poles and zeros.
+/// A table row's model label, `oe2io ←` for the chosen one.
+fn row_label(t: &servolab::identify::TableRow) -> String {
+    format!("{}{}", t.label, if t.recommended { " ←" } else { "" })
+}
+
 /// The order table: every model's criteria and fits.
 fn order_table(id: &Identification) -> Table {
     let header = [
@@ -73,7 +77,7 @@ fn order_table(id: &Identification) -> Table {
         .iter()
         .map(|t| {
             vec![
-                format!("{}{}", t.label, if t.recommended { " ←" } else { "" }),
+                row_label(t),
                 t.order.to_string(),
                 format::number(t.loss, 4),
                 format::number(t.fpe, 4),
@@ -93,6 +97,28 @@ fn order_table(id: &Identification) -> Table {
         header: header.iter().map(|h| h.to_string()).collect(),
         rows,
         caption: "Every model (← the chosen one): loss and FPE on the estimation data (counts²), fits in % as MATLAB's compare (NRMSE); the velocity fit of the differentiated comparison on the validation data is the score.".into(),
+    }
+}
+
+/// Per model, in words: why it is or is not physically sensible and what its residual tests
+/// mean (both sentences computed by the core, [`servolab::identify::TableRow`]).
+fn words_table(id: &Identification) -> Table {
+    let header = ["model", "physically sensible", "residuals in words"];
+    let rows = id
+        .table
+        .iter()
+        .map(|t| {
+            vec![
+                row_label(t),
+                t.sensible_in_words.clone(),
+                t.residuals_in_words.clone(),
+            ]
+        })
+        .collect();
+    Table {
+        header: header.iter().map(|h| h.to_string()).collect(),
+        rows,
+        caption: "Every model (← the chosen one): the physical checks (integrator at z = 1, stable other poles, no real zero above 1 unless the data insist, velocity gain consistent with the step) and the residual tests on the validation data (whiteness, independence of the input, 99 % per lag), in words.".into(),
     }
 }
 
@@ -163,6 +189,7 @@ pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<
         // The identification in words, computed by servolab::identify::explain.
         Block::Paragraph(id.explanation.join(" ")),
         Block::Table(order_table(id)),
+        Block::Table(words_table(id)),
     ];
     let plot = fit_by_order_plot(id);
     let chosen = id.recommended();
