@@ -401,8 +401,9 @@ pub enum FrictionArg {
 #[derive(Debug, Args)]
 #[command(after_long_help = IDENTIFY_HELP)]
 pub struct IdentifyArgs {
-    /// The identification data: a MAT-file (MATLAB v6/v7, Octave, scipy) or servolab's CSV
-    /// with the seed's experiments binary, normal and step (see `servolab data --help`).
+    /// The identification data: a MAT-file (MATLAB v6/v7, Octave, scipy) with one to three of
+    /// the seed's experiments binary, normal and step (other names: --var), or servolab's CSV
+    /// (see `servolab data --help`).
     pub data: std::path::PathBuf,
     /// Orders to fit: LOW..HIGH, both included, or one order.
     #[arg(long, default_value = "1..6", value_parser = parse::order_range)]
@@ -432,6 +433,12 @@ pub struct IdentifyArgs {
     /// turns one way, coulomb when the velocity reverses), offset, coulomb or none.
     #[arg(long, value_enum, default_value = "auto")]
     pub friction: FrictionArg,
+    /// A MAT-file's own names for the seed's variables, SEED=FILE separated by commas (e.g.
+    /// ub=u1,yb=y1,tb=time); unnamed ones keep the seed's names. One to three experiments
+    /// (binary ub/yb, normal un/yn, step us/ys) are read, each whose input and output are there;
+    /// k, t and T may be absent (k = 0, 1, …; t = k·T; T from the time vector).
+    #[arg(long = "var", value_name = "SEED=FILE,...", value_parser = parse::variable_map)]
+    pub variables: Option<servolab::data::VariableMap>,
     /// The rule's tolerance: how many fit points below the best a candidate may be.
     #[arg(long, default_value_t = 2.0)]
     pub tolerance_pct: f64,
@@ -478,9 +485,12 @@ Inspect identification data files and convert between MAT and CSV.
 
 MAT: MAT Level-5 files as MATLAB (save, save -v7, save -v6), Octave (save -v6, -v7) and
 scipy.io.savemat write them, compressed or not, either byte order. The experiments are the
-seed's 13 variables: T (the sample period, 1x1) and, for the sets binary, normal and step,
+seed's variables: T (the sample period, 1x1) and, for the sets binary, normal and step,
 kb tb ub yb, kn tn un yn, ks ts us ys (sample index, time in s, input in V, output in counts;
-row or column vectors). Other variables are listed and ignored; char, struct, cell, sparse,
+row or column vectors). One to three sets may be there, each with its input and output; k and
+t may be absent (k = 0, 1, ...; t = k*T), and T when a time vector is there. Other names are
+mapped to these by `identify --var` and `run --var` (e.g. --var ub=u1,yb=y1,tb=time) or the
+configuration's [data.variables]. Other variables are listed and ignored; char, struct, cell, sparse,
 complex and logical arrays are skipped with a note. MATLAB v7.3 (HDF5) files are not read:
 re-save them with save('data.mat', '-v7') or '-v6'. servolab writes MAT-files with those 13
 variables as double column vectors and T a scalar (uncompressed, readable back to MATLAB v6,
@@ -579,6 +589,10 @@ pub struct RunArgs {
     /// Your own identification data (MAT-file or servolab CSV) instead of the rig's experiments.
     #[arg(long)]
     pub data: Option<std::path::PathBuf>,
+    /// A MAT-file's own names for the seed's variables, SEED=FILE,… (e.g. ub=u1,yb=y1); replaces
+    /// the configuration's [data.variables] (see `servolab identify --help`).
+    #[arg(long = "var", value_name = "SEED=FILE,...", value_parser = parse::variable_map)]
+    pub variables: Option<servolab::data::VariableMap>,
     /// The output folder (default: servolab-out).
     #[arg(long, short = 'o')]
     pub out: Option<std::path::PathBuf>,

@@ -81,6 +81,11 @@ pub fn sample_range(text: &str) -> Result<(usize, usize), String> {
     Ok((start, end))
 }
 
+/// Parses a variable map `seed=file,…` (e.g. `ub=u1,yb=y1,tb=time`).
+pub fn variable_map(text: &str) -> Result<servolab::data::VariableMap, String> {
+    servolab::data::VariableMap::parse(text).map_err(|e| e.to_string())
+}
+
 /// Parses `name=min:max` (a tuner bound).
 pub fn bound(text: &str) -> Result<(String, f64, f64), String> {
     let (name, range) = text

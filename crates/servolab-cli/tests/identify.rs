@@ -271,3 +271,91 @@ fn bad_input_exits_2_with_a_clear_message() {
     let junk = write_data(dir.path(), "junk.json", b"{\"format\": \"servolab-model\"}");
     assert_fails_with(&[], Some(&junk), &["junk.json"]);
 }
+
+/// A MAT-file with the user's own names (`u1`, `y1`, `time`; no T, no k) and one experiment:
+/// refused with the names it has, read with `--var`, the same model as from the seed's names.
+#[test]
+fn own_variable_names_are_mapped_with_var() {
+    use servolab::data::mat::{MatCompression, MatVariable, write_mat};
+    let dir = tempfile::tempdir().unwrap();
+    let set = data_set();
+    let b = set.require("binary").unwrap();
+    let col = |name: &str, v: &[f64]| MatVariable::double(name, vec![v.len(), 1], v.to_vec());
+    let own = write_mat(
+        &[
+            col("time", b.time_s()),
+            col("u1", b.input_v()),
+            col("y1", b.output_counts()),
+        ],
+        MatCompression::None,
+    )
+    .unwrap();
+    let own = write_data(dir.path(), "own.mat", &own);
+    assert_fails_with(&[], Some(&own), &["ub", "time u1 y1", "variable map"]);
+    assert_fails_with(
+        &["--var", "u=u1"],
+        Some(&own),
+        &["not one of the seed's names"],
+    );
+    let json = |args: &[&str], data: &Path| -> serde_json::Value {
+        let out = servolab()
+            .arg("identify")
+            .arg(data)
+            .args(args)
+            .args(["--json", "--traces", "none"])
+            .assert()
+            .success();
+        serde_json::from_slice(&out.get_output().stdout).unwrap()
+    };
+    let mapped = json(&["--var", "ub=u1,yb=y1,tb=time"], &own);
+    // The same experiment under the seed's names, alone in its file.
+    let seed_names = write_mat(
+        &[
+            MatVariable::double("T", vec![1, 1], vec![T]),
+            col("ub", b.input_v()),
+            col("yb", b.output_counts()),
+        ],
+        MatCompression::None,
+    )
+    .unwrap();
+    let seed_names = write_data(dir.path(), "seed.mat", &seed_names);
+    let plain = json(&[], &seed_names);
+    let pick = |v: &serde_json::Value| v["identification"]["table"].clone();
+    assert_eq!(pick(&mapped), pick(&plain));
+    assert_eq!(
+        mapped["identification"]["validation_experiments"],
+        serde_json::json!([])
+    );
+}
+
+/// `run --data` with a CSV whose experiments have other names names the key to set.
+#[test]
+fn run_with_other_experiment_names_names_the_config_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let renamed = csv_text(&data_set())
+        .replace("\nbinary,", "\nprbs,")
+        .replace("\nnormal,", "\ngauss,")
+        .replace("\nstep,", "\nstep15,");
+    let data = write_data(dir.path(), "own.csv", renamed.as_bytes());
+    let out_dir = dir.path().join("out");
+    let out = servolab()
+        .args(["run", "-q", "--data"])
+        .arg(&data)
+        .arg("-o")
+        .arg(&out_dir)
+        .assert()
+        .code(2);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    for needle in [
+        "identify.estimation",
+        "prbs, gauss, step15",
+        "estimation = \"prbs\"",
+    ] {
+        assert!(err.contains(needle), "missing '{needle}' in: {err}");
+    }
+    assert!(
+        !out_dir.exists(),
+        "a refused run left {}",
+        out_dir.display()
+    );
+}

@@ -399,15 +399,27 @@ pub enum Error {
 
     /// Identification variables missing from a data file.
     #[error(
-        "the data file has no variable {}; identification data needs the 13 variables T kb kn ks \
-         tb tn ts ub un us yb yn ys (the file has: {available})",
-        names.join(", ")
+        "the data file has no variable {}{}; identification data needs T (or a time vector) and \
+         the input and output of one to three of the seed's experiments (ub yb binary, un yn \
+         normal, us ys step; kb tb, … optional). The file has: {available}. If your names \
+         differ, map them to the seed's with a variable map (ub=u1, yb=y1, …)",
+        names.join(", "),
+        mapped.as_ref().map_or(String::new(), |m| format!(" (with the map {m})"))
     )]
     MissingVariable {
         /// The missing names.
         names: Vec<String>,
         /// The usable variables the file does have.
         available: String,
+        /// The variable map in use, in words (`None`: the seed's names).
+        mapped: Option<String>,
+    },
+
+    /// A variable map (seed name → the file's name) that cannot be used.
+    #[error("variable map: {reason}")]
+    InvalidVariableMap {
+        /// What is wrong and what to do.
+        reason: String,
     },
 
     /// A variable that is there but cannot be used for what it is needed for.

@@ -247,9 +247,22 @@ fn missing_variables_are_named() {
         "{err:?}"
     );
     assert!(err.to_string().contains("no variable yn"), "{err}");
+    // k and T are optional (k = 0, 1, …; T from the first time vector): the same set.
+    let full = read_mat(&fixture("scipy_v5.mat"))
+        .unwrap()
+        .to_experiment_set()
+        .unwrap();
     let bytes = write_mat(&seed_variables_without(&["T", "ks"]), MatCompression::None).unwrap();
+    let set = read_mat(&bytes).unwrap().to_experiment_set().unwrap();
+    assert_eq!(set, full);
+    // Without T and without any time vector the period is unknown.
+    let bytes = write_mat(
+        &seed_variables_without(&["T", "tb", "tn", "ts"]),
+        MatCompression::None,
+    )
+    .unwrap();
     let err = read_mat(&bytes).unwrap().to_experiment_set().unwrap_err();
-    assert!(err.to_string().contains("no variable T, ks"), "{err}");
+    assert!(err.to_string().contains("no variable T;"), "{err}");
 }
 
 /// The error of loading the seed variables after `change` is applied to the one called `name`.

@@ -1,7 +1,6 @@
 //! `servolab identify`: the selection table, the recommended model, and its model file.
 
 use std::io::Write;
-use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
@@ -17,7 +16,8 @@ use crate::args::{FrictionArg, IdentifyArgs, InputTermsChoice, TracesChoice};
 
 pub fn run(args: &IdentifyArgs) -> Result<()> {
     check_output(args)?;
-    let set = load_data(&args.data)
+    let map = args.variables.clone().unwrap_or_default();
+    let set = servolab::data::load_experiment_file_with(&args.data, &map)
         .with_context(|| format!("cannot read identification data {}", args.data.display()))?;
     let options = options(args)?;
     let id = identify(&set, &options).context("identification failed")?;
@@ -49,12 +49,6 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
         print_text(&mut out, &data_file, &set, &id, written.as_deref())?;
     }
     Ok(())
-}
-
-/// Reads the identification data: a MAT Level-5 file (MATLAB, Octave, scipy) or servolab's
-/// CSV, holding the seed's experiments (`servolab data --help` describes both).
-fn load_data(path: &Path) -> Result<ExperimentSet> {
-    Ok(servolab::data::load_experiment_file(path)?)
 }
 
 /// Refuses, before any work, an output that exists (without --force) or that is the input.

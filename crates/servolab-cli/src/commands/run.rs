@@ -96,6 +96,9 @@ fn load_config(args: &RunArgs) -> Result<RunConfig> {
     if let Some(data) = &args.data {
         config.data.file = Some(data.clone());
     }
+    if let Some(map) = &args.variables {
+        config.data.variables = map.clone();
+    }
     if let Some(out) = &args.out {
         config.output_dir = out.clone();
     }

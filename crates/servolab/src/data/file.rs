@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::ExperimentSet;
+use super::{ExperimentSet, VariableMap};
 use super::{csv, mat};
 use crate::error::{Error, Result};
 
@@ -50,12 +50,30 @@ pub fn detect_data_format(path: &Path, bytes: &[u8]) -> Result<DataFormat> {
     }
 }
 
-/// Parses `bytes` of a known format into experiments: for MAT the seed's 13 variables mapped to
+/// Parses `bytes` of a known format into experiments: for MAT the seed's variables mapped to
 /// `binary`, `normal`, `step` ([`mat::MatFile::to_experiment_set`]); for CSV every experiment in
 /// the file ([`csv::read_csv`]).
 pub fn read_experiments(bytes: &[u8], format: DataFormat) -> Result<ExperimentSet> {
+    read_experiments_with(bytes, format, &VariableMap::default())
+}
+
+/// [`read_experiments`] with the MAT variables named by `map`
+/// ([`mat::MatFile::to_experiment_set_with`]). A CSV names its experiments in its own
+/// `experiment` column, so a non-empty map with a CSV is [`Error::InvalidVariableMap`].
+pub fn read_experiments_with(
+    bytes: &[u8],
+    format: DataFormat,
+    map: &VariableMap,
+) -> Result<ExperimentSet> {
     match format {
-        DataFormat::Mat => mat::read_mat(bytes)?.to_experiment_set(),
+        DataFormat::Mat => mat::read_mat(bytes)?.to_experiment_set_with(map),
+        DataFormat::Csv if !map.is_empty() => Err(Error::InvalidVariableMap {
+            reason: format!(
+                "({}) applies to MAT-files; a CSV file names its experiments in its \
+                 `experiment` column and its columns are k, t, u, y: remove the map",
+                map.describe()
+            ),
+        }),
         DataFormat::Csv => csv::read_csv(bytes),
     }
 }
@@ -73,8 +91,13 @@ pub fn read_experiments(bytes: &[u8], format: DataFormat) -> Result<ExperimentSe
 /// # std::fs::remove_dir_all(&dir).unwrap();
 /// ```
 pub fn load_experiment_file(path: &Path) -> Result<ExperimentSet> {
+    load_experiment_file_with(path, &VariableMap::default())
+}
+
+/// [`load_experiment_file`] with a MAT-file's variables named by `map` ([`VariableMap`]).
+pub fn load_experiment_file_with(path: &Path, map: &VariableMap) -> Result<ExperimentSet> {
     let bytes = read_file(path)?;
-    let set = read_experiments(&bytes, detect_data_format(path, &bytes)?)?;
+    let set = read_experiments_with(&bytes, detect_data_format(path, &bytes)?, map)?;
     set.check_plausible_scale()?;
     Ok(set)
 }

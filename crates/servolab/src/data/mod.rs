@@ -34,10 +34,13 @@
 pub mod csv;
 mod file;
 pub mod mat;
+pub mod variables;
 
 pub use file::{
-    DataFormat, ValueSummary, detect_data_format, load_experiment_file, read_experiments, read_file,
+    DataFormat, ValueSummary, detect_data_format, load_experiment_file, load_experiment_file_with,
+    read_experiments, read_experiments_with, read_file,
 };
+pub use variables::VariableMap;
 
 use serde::{Deserialize, Serialize};
 

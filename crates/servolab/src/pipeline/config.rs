@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::ControllerKind;
+use crate::data::{ExperimentSet, VariableMap};
 use crate::design::tune::{Constraints, Robustness};
 use crate::error::{Error, Result};
 use crate::trajectory::TrajectorySpec;
@@ -62,6 +63,9 @@ pub struct DataConfig {
     pub vary: f64,
     /// A rig file (TOML) overriding the default rig's parameters.
     pub rig: Option<PathBuf>,
+    /// A MAT-file's own names for the seed's variables (`[data.variables]`, e.g. `ub = "u1"`;
+    /// [`crate::data::variables`]). Empty: the seed's names.
+    pub variables: VariableMap,
 }
 
 impl Default for DataConfig {
@@ -71,6 +75,7 @@ impl Default for DataConfig {
             seed: 0,
             vary: 0.0,
             rig: None,
+            variables: VariableMap::default(),
         }
     }
 }
@@ -100,6 +105,38 @@ impl Default for IdentifyConfig {
             tolerance_pct: 2.0,
             choose: None,
         }
+    }
+}
+
+impl IdentifyConfig {
+    /// Checks that the estimation experiment is in `set`; the error names the key to set and
+    /// the experiments there are (a CSV file's own experiment names, say).
+    ///
+    /// ```
+    /// use servolab::data::{Experiment, ExperimentSet};
+    /// use servolab::pipeline::config::IdentifyConfig;
+    /// let k: Vec<f64> = (0..20).map(f64::from).collect();
+    /// let t: Vec<f64> = k.iter().map(|k| k * 0.04).collect();
+    /// let e = Experiment::new("run1", k, t, vec![1.0; 20], vec![0.0; 20], 0.04).unwrap();
+    /// let set = ExperimentSet::new(0.04, vec![e]).unwrap();
+    /// let err = IdentifyConfig::default().check_estimation(&set).unwrap_err().to_string();
+    /// assert!(err.contains("estimation = \"run1\""), "{err}");
+    /// ```
+    pub fn check_estimation(&self, set: &ExperimentSet) -> Result<()> {
+        if set.get(&self.estimation).is_some() {
+            return Ok(());
+        }
+        let names: Vec<&str> = set.experiments().iter().map(|e| e.name()).collect();
+        Err(Error::InvalidConfig {
+            key: "identify.estimation".into(),
+            reason: format!(
+                "'{}' is not an experiment of the data (it has: {}); name the experiment to fit \
+                 on in the configuration's [identify] table, e.g. estimation = \"{}\"",
+                self.estimation,
+                names.join(", "),
+                names[0]
+            ),
+        })
     }
 }
 
@@ -286,6 +323,14 @@ impl RunConfig {
         if !(0.0..=0.5).contains(&self.data.vary) {
             return bad("data.vary", self.data.vary, "a fraction from 0 to 0.5");
         }
+        self.data
+            .variables
+            .clone()
+            .validated()
+            .map_err(|e| Error::InvalidConfig {
+                key: "data.variables".into(),
+                reason: e.to_string(),
+            })?;
         let id = &self.identify;
         if id.min_order == 0 || id.min_order > id.max_order || id.max_order > 20 {
             return Err(Error::InvalidConfig {
@@ -360,6 +405,9 @@ initials = "sl"               # controller files are <initials><type>.m (lower c
 seed = 0                      # seed of the rig's experiment signals and variation
 vary = 0.0                    # perturb the rig's parameters by up to ± this fraction (0 … 0.5)
 # rig = "rig.toml"            # override the default rig (see `servolab lab rig`)
+# [data.variables]            # a MAT-file's own names for the seed's variables, e.g. the
+# ub = "u1"                   # binary experiment's input and output in u1 and y1; unnamed
+# yb = "y1"                   # ones keep the seed's names (T kb kn ks tb tn ts ub … ys)
 
 [identify]
 min_order = 1                 # ARX orders tried, free and with the integrator imposed,

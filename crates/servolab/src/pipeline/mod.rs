@@ -269,13 +269,15 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
 /// The data and, when the rig produced it, the rig's parameters (kept from identification).
 fn load_data(config: &RunConfig) -> Result<(DataSource, ExperimentSet, Option<RigParameters>)> {
     if let Some(path) = &config.data.file {
-        let set = crate::data::load_experiment_file(path).map_err(|e| match e {
+        let set = crate::data::load_experiment_file_with(path, &config.data.variables);
+        let set = set.map_err(|e| match e {
             e @ Error::Io { .. } => e,
             e => Error::InFile {
                 path: path.clone(),
                 source: Box::new(e),
             },
         })?;
+        config.identify.check_estimation(&set)?;
         return Ok((DataSource::File { path: path.clone() }, set, None));
     }
     let base = generic_rig(config)?;

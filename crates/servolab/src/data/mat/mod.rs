@@ -80,7 +80,7 @@ use serde::Serialize;
 pub use read::{read_mat, read_mat_with_limits};
 pub use write::{write_mat, write_seed_mat};
 
-use super::{Experiment, ExperimentSet, SEED_SETS};
+use super::{Experiment, ExperimentSet, SEED_SETS, SeedSet, VariableMap};
 use crate::error::{Error, Result};
 
 /// Byte order of a MAT-file, from its endian indicator.
@@ -449,53 +449,106 @@ impl MatFile {
         self.variables.iter().find(|v| v.name == name)
     }
 
+    /// Whether the file has a variable `name`, usable or skipped.
+    fn has(&self, name: &str) -> bool {
+        self.variable(name).is_some() || self.skipped.iter().any(|s| s.name == name)
+    }
+
     /// Maps the seed's variables (`T` and, per [`SEED_SETS`], `kb tb ub yb`, `kn tn un yn`,
-    /// `ks ts us ys`) into experiments named `binary`, `normal` and `step`.
-    ///
-    /// Every missing variable is named in [`Error::MissingVariable`]; a variable that is skipped
-    /// (a char array, say) or is not a vector (T not a scalar) is [`Error::UnusableVariable`];
-    /// the values are then validated by [`Experiment::new`]. Other variables are ignored.
+    /// `ks ts us ys`) into experiments named `binary`, `normal` and `step`
+    /// ([`MatFile::to_experiment_set_with`] with no renaming).
     pub fn to_experiment_set(&self) -> Result<ExperimentSet> {
-        let needed = std::iter::once("T").chain(
-            SEED_SETS
-                .iter()
-                .flat_map(|s| [s.index, s.time, s.input, s.output]),
-        );
-        let missing: Vec<String> = needed
-            .filter(|n| self.variable(n).is_none() && !self.skipped.iter().any(|s| s.name == *n))
-            .map(String::from)
-            .collect();
+        self.to_experiment_set_with(&VariableMap::default())
+    }
+
+    /// Maps the file's variables, named by `map` ([`crate::data::variables`]), into the
+    /// experiments `binary`, `normal` and `step`: each one whose input and output are both in
+    /// the file (one to three), with k = 0, 1, … when its index is absent, t = k·T when its time
+    /// is absent, and T = t(1) − t(0) of the first time vector when `T` is absent.
+    ///
+    /// No experiment, an input without its output (or the reverse), or no way to know T is
+    /// [`Error::MissingVariable`]; a variable that is skipped (a char array, say) or is not a
+    /// vector (T not a scalar) is [`Error::UnusableVariable`]; the values are then validated by
+    /// [`Experiment::new`]. Other variables are ignored.
+    pub fn to_experiment_set_with(&self, map: &VariableMap) -> Result<ExperimentSet> {
+        let mut chosen = Vec::new();
+        let mut missing = Vec::new();
+        for (set, (input, output)) in SEED_SETS.iter().zip(map.experiment_names()) {
+            match (self.has(input), self.has(output)) {
+                (true, true) => chosen.push(set),
+                (true, false) => missing.push(output.to_string()),
+                (false, true) => missing.push(input.to_string()),
+                (false, false) => {}
+            }
+        }
+        if chosen.is_empty() {
+            missing.extend(
+                map.experiment_names()
+                    .flat_map(|(u, y)| [u.to_string(), y.to_string()]),
+            );
+        }
         if !missing.is_empty() {
-            return Err(Error::MissingVariable {
-                names: missing,
-                available: self.available_names(),
-            });
+            return Err(self.missing(missing, map));
         }
-        let t = self.usable("T")?;
-        if !t.is_scalar() {
-            return Err(Error::UnusableVariable {
-                name: "T".into(),
-                reason: format!(
-                    "has shape {}; the sample period must be a 1×1 scalar",
-                    t.shape_text()
-                ),
-            });
-        }
-        let sample_time_s = t.values[0];
-        let experiments = SEED_SETS
+        let sample_time_s = self.sample_time(map, &chosen)?;
+        let experiments = chosen
             .iter()
-            .map(|s| {
-                Experiment::new(
-                    s.name,
-                    self.vector(s.index)?,
-                    self.vector(s.time)?,
-                    self.vector(s.input)?,
-                    self.vector(s.output)?,
-                    sample_time_s,
-                )
-            })
+            .map(|s| self.experiment(s, map, sample_time_s))
             .collect::<Result<Vec<_>>>()?;
         ExperimentSet::new(sample_time_s, experiments)
+    }
+
+    fn missing(&self, names: Vec<String>, map: &VariableMap) -> Error {
+        Error::MissingVariable {
+            names,
+            available: self.available_names(),
+            mapped: (!map.is_empty()).then(|| map.describe()),
+        }
+    }
+
+    /// `T` as a 1×1 scalar, or the step of the first chosen experiment's time vector.
+    fn sample_time(&self, map: &VariableMap, chosen: &[&SeedSet]) -> Result<f64> {
+        let name = map.file_name("T");
+        if self.has(name) {
+            let t = self.usable(name)?;
+            if !t.is_scalar() {
+                return Err(Error::UnusableVariable {
+                    name: name.into(),
+                    reason: format!(
+                        "has shape {}; the sample period must be a 1×1 scalar",
+                        t.shape_text()
+                    ),
+                });
+            }
+            return Ok(t.values[0]);
+        }
+        let time = chosen
+            .iter()
+            .map(|s| map.file_name(s.time))
+            .find(|n| self.variable(n).is_some());
+        match time.map(|n| self.vector(n)).transpose()? {
+            Some(t) if t.len() >= 2 => Ok(t[1] - t[0]),
+            _ => Err(self.missing(vec![name.to_string()], map)),
+        }
+    }
+
+    /// One experiment: its input and output, and its index and time or their defaults.
+    fn experiment(&self, s: &SeedSet, map: &VariableMap, sample_time_s: f64) -> Result<Experiment> {
+        let input = self.vector(map.file_name(s.input))?;
+        let output = self.vector(map.file_name(s.output))?;
+        let optional = |seed: &str| {
+            let name = map.file_name(seed);
+            self.has(name).then(|| self.vector(name)).transpose()
+        };
+        let index = match optional(s.index)? {
+            Some(k) => k,
+            None => (0..input.len()).map(|k| k as f64).collect(),
+        };
+        let time = match optional(s.time)? {
+            Some(t) => t,
+            None => index.iter().map(|k| k * sample_time_s).collect(),
+        };
+        Experiment::new(s.name, index, time, input, output, sample_time_s)
     }
 
     fn available_names(&self) -> String {
