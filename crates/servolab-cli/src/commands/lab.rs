@@ -56,7 +56,7 @@ pub(crate) fn base_rig(args: &RigArgs) -> Result<(RigParameters, String)> {
         RigParameters::read(path)
             .with_context(|| format!("cannot use {} as a rig file", path.display()))?
     };
-    Ok((rig, format!("rig from {}", path.display())))
+    Ok((rig, format!("the rig from {}", path.display())))
 }
 
 /// [`base_rig`] varied by `--vary` and `--seed`.
@@ -134,7 +134,7 @@ fn experiment(args: &LabExperimentArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "wrote {} (binary, normal, step: {} samples each at T = {} s) from the {source}{}",
+        "wrote {} (binary, normal, step: {} samples each at T = {} s) from {source}{}",
         args.output.display(),
         lab.set.experiments()[0].len(),
         lab.set.sample_time_s(),
