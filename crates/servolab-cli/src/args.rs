@@ -403,7 +403,7 @@ pub enum FrictionArg {
 pub struct IdentifyArgs {
     /// The identification data: a MAT-file (MATLAB v6/v7, Octave, scipy) with one to three of
     /// the seed's experiments binary, normal and step (other names: --var), or servolab's CSV
-    /// (see `servolab data --help`).
+    /// (see `servolab data --help`); at most 100 000 samples per experiment.
     pub data: std::path::PathBuf,
     /// Orders to fit: LOW..HIGH, both included, or one order.
     #[arg(long, default_value = "1..6", value_parser = parse::order_range)]
@@ -490,7 +490,8 @@ kb tb ub yb, kn tn un yn, ks ts us ys (sample index, time in s, input in V, outp
 row or column vectors). One to three sets may be there, each with its input and output; k and
 t may be absent (k = 0, 1, ...; t = k*T), and T when a time vector is there. Other names are
 mapped to these by `identify --var` and `run --var` (e.g. --var ub=u1,yb=y1,tb=time) or the
-configuration's [data.variables]. Other variables are listed and ignored; char, struct, cell, sparse,
+configuration's [data.variables]. Experiments of more than 100 000 samples are refused (cut
+them to a part). Other variables are listed and ignored; char, struct, cell, sparse,
 complex and logical arrays are skipped with a note. MATLAB v7.3 (HDF5) files are not read:
 re-save them with save('data.mat', '-v7') or '-v6'. servolab writes MAT-files with those 13
 variables as double column vectors and T a scalar (uncompressed, readable back to MATLAB v6,
