@@ -1,7 +1,7 @@
 //! The figures of a whole run, checked as a reader would: every text at least 11 px, and every
 //! tick label a well-formed number (the defects this catches: `500000.0`, `1e-14`, ASCII minus
-//! signs, labels run together). Also: every figure has its SVG and its CSV, and the CSV has a
-//! row for every point drawn.
+//! signs, labels run together). Also: every figure has its SVG and its CSV, the CSV has a row
+//! for every point drawn, and the folder stays a few MB.
 
 use servolab::pipeline::{Quiet, RunConfig, run_pipeline};
 use servolab_report::format;
@@ -81,10 +81,14 @@ fn every_figure_has_readable_text_well_formed_ticks_and_its_data() {
         ticks > 20 * svgs.len() / 2,
         "only {ticks} tick labels found"
     );
+    // Thinned to what shows, the figures of the default forms stay a few MB (12 MB before).
+    let bytes: usize = report.figures.iter().map(|f| f.bytes.len()).sum();
+    assert!(bytes < 3_500_000, "figures/ holds {bytes} bytes");
 }
 
-/// The CSV holds exactly the drawn numbers: the reference's figure lists the trajectory's
-/// samples, every one of them, bit for bit.
+/// The CSV holds the drawn numbers: the reference's figure (126 samples across 720 px, so not
+/// thinned) lists the trajectory's samples, every one of them, to the CSV's six significant
+/// digits (relative error at most 5·10⁻⁶; exact zeros stay zero).
 #[test]
 fn the_reference_csv_holds_the_trajectory() {
     let mut config = RunConfig::default();
@@ -108,5 +112,11 @@ fn the_reference_csv_holds_the_trajectory() {
         .filter(|l| l.starts_with("1,") && l.contains("\"position r\""))
         .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
         .collect();
-    assert_eq!(position, run.trajectory.position_counts);
+    assert_eq!(position.len(), run.trajectory.position_counts.len());
+    for (written, sample) in position.iter().zip(&run.trajectory.position_counts) {
+        assert!(
+            (written - sample).abs() <= 5e-6 * sample.abs(),
+            "{written} for {sample}"
+        );
+    }
 }

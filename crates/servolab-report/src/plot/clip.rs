@@ -37,6 +37,21 @@ impl Window {
         )
     }
 
+    /// Whether any part of the segment a–b (data units) lies inside the window.
+    pub(super) fn hits(&self, a: (f64, f64), b: (f64, f64)) -> bool {
+        self.clip_segment(self.drawing_units(a), self.drawing_units(b))
+            .is_some()
+    }
+
+    /// A point (data units) in pixels of a panel of `size` spanned by the window (y downwards).
+    pub(super) fn pixels(&self, p: (f64, f64), (width, height): (u32, u32)) -> (f64, f64) {
+        let (x, y) = self.drawing_units(p);
+        (
+            (x - self.x.0) / (self.x.1 - self.x.0) * f64::from(width),
+            (self.y.1 - y) / (self.y.1 - self.y.0) * f64::from(height),
+        )
+    }
+
     pub(super) fn contains(&self, p: (f64, f64)) -> bool {
         let (x, y) = self.drawing_units(p);
         let eps = 1e-9 * ((self.x.1 - self.x.0).abs() + (self.y.1 - self.y.0).abs());

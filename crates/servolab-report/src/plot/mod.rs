@@ -8,8 +8,9 @@
 //! it. Log axes span whole decades and label only the decades; linear tick labels are written
 //! with [`crate::format`] (a power of ten common to an axis moves into its label). Text is at
 //! least 11 px; the legend goes to the corner with the least data under it, on a translucent
-//! background; notes are moved aside until they do not overlap. [`Plot::csv_rows`] gives the
-//! data of a panel as a table.
+//! background; notes are moved aside until they do not overlap. [`thinned`] leaves out the
+//! points that do not show (a line is moved by less than [`TOLERANCE_PX`], or they lie outside
+//! the axes), and [`Plot::csv_rows`] gives the data of a panel as a table.
 //!
 //! ```
 //! use servolab_report::plot::{Axis, Plot, Series, render_svg};
@@ -22,8 +23,10 @@
 mod clip;
 mod render;
 pub mod svg;
+mod thin;
 
 pub use render::render_svg;
+pub use thin::{TOLERANCE_PX, thinned};
 
 /// Decades a log axis shows below its largest value unless [`Axis::with_floor`] says otherwise.
 pub const DEFAULT_LOG_DECADES: f64 = 6.0;
@@ -112,6 +115,16 @@ pub enum Style {
     Steps,
 }
 
+/// What a series' points are, which decides how [`thinned`] treats them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolution {
+    /// Samples of a signal or results (a response, a table's rows): every one in view is kept.
+    Samples,
+    /// A curve computed at a resolution of its own (a root-locus branch, a Bode curve, a grid
+    /// line): thinned to what the panel's pixels show.
+    Curve,
+}
+
 /// A named series of points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
@@ -125,6 +138,8 @@ pub struct Series {
     pub style: Style,
     /// Palette index (the series' position when `None`).
     pub color: Option<usize>,
+    /// Samples (the default) or a curve.
+    pub resolution: Resolution,
 }
 
 impl Series {
@@ -136,7 +151,14 @@ impl Series {
             y,
             style: Style::Line,
             color: None,
+            resolution: Resolution::Samples,
         }
+    }
+
+    /// The same series as a [`Resolution::Curve`].
+    pub fn as_curve(mut self) -> Self {
+        self.resolution = Resolution::Curve;
+        self
     }
 
     /// The same series drawn with another style.
@@ -274,11 +296,24 @@ impl Plot {
 /// The header of [`Plot::csv_rows`]: one row per drawn point.
 pub const CSV_HEADER: &str = "panel,x axis,y axis,series,x,y\n";
 
+/// Significant digits of the numbers in [`Plot::csv_rows`]: a pixel of a panel is about a
+/// thousandth of its axis, so six digits are a hundred times finer than the drawing.
+pub const CSV_DIGITS: usize = 6;
+
+/// `v` rounded to [`CSV_DIGITS`] significant digits, in the shortest form that reads back as
+/// the rounded value (`0.12000000000000001` → `0.12`, `1.3312e-5` → `0.000013312`).
+fn csv_number(v: f64) -> String {
+    let rounded: f64 = format!("{v:.prec$e}", prec = CSV_DIGITS - 1)
+        .parse()
+        .unwrap_or(v);
+    format!("{rounded}")
+}
+
 impl Plot {
     /// The panel's data as CSV rows under [`CSV_HEADER`]: the panel number, the axis names, the
     /// series and one point (a guide line is one row `guide: <label>` with the other coordinate
-    /// empty). Values are written in Rust's shortest round-trip form, so the file holds exactly
-    /// the numbers that were drawn.
+    /// empty). Values are written to [`CSV_DIGITS`] significant digits. Called on a
+    /// [`thinned`] plot, as the report does, the rows are the points the SVG draws.
     pub fn csv_rows(&self, panel: usize) -> String {
         let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
         let prefix = format!("{panel},{},{}", quote(&self.x.label), quote(&self.y.label));
@@ -290,12 +325,16 @@ impl Plot {
                 quote(&s.label)
             };
             for (x, y) in s.x.iter().zip(&s.y) {
-                out.push_str(&format!("{prefix},{name},{x},{y}\n"));
+                out.push_str(&format!(
+                    "{prefix},{name},{},{}\n",
+                    csv_number(*x),
+                    csv_number(*y)
+                ));
             }
         }
         for g in &self.guides {
             let name = quote(&format!("guide: {}", g.label));
-            let v = g.value;
+            let v = csv_number(g.value);
             match g.orientation {
                 Orientation::Horizontal => out.push_str(&format!("{prefix},{name},,{v}\n")),
                 Orientation::Vertical => out.push_str(&format!("{prefix},{name},{v},\n")),

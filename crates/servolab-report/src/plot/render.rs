@@ -81,7 +81,7 @@ fn log_floor(axis: &Axis, values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// The floors of the two axes (0 on linear axes, where nothing is below the floor).
-fn floors(plot: &Plot) -> (f64, f64) {
+pub(super) fn floors(plot: &Plot) -> (f64, f64) {
     let all = |pick: fn(&Series) -> &Vec<f64>| {
         plot.series
             .iter()
@@ -95,16 +95,25 @@ fn floors(plot: &Plot) -> (f64, f64) {
 }
 
 /// True if the point can be drawn on these scales, at or above the floors.
-fn drawable(plot: &Plot, floors: (f64, f64), x: f64, y: f64) -> bool {
+pub(super) fn drawable(plot: &Plot, floors: (f64, f64), x: f64, y: f64) -> bool {
     let ok = |v: f64, s: Scale, floor: f64| {
         v.is_finite() && (s == Scale::Linear || (v > 0.0 && v >= floor))
     };
     ok(x, plot.x.scale, floors.0) && ok(y, plot.y.scale, floors.1)
 }
 
+/// The series' points that can be drawn on the plot's scales, at or above the floors.
+pub(super) fn drawable_points(plot: &Plot, floors: (f64, f64), s: &Series) -> Vec<(f64, f64)> {
+    s.x.iter()
+        .copied()
+        .zip(s.y.iter().copied())
+        .filter(|&(x, y)| drawable(plot, floors, x, y))
+        .collect()
+}
+
 /// The axis ranges: fixed, or the data's extent with a 5 % margin on linear axes and whole
 /// decades on log axes.
-fn ranges(plot: &Plot) -> Result<((f64, f64), (f64, f64))> {
+pub(super) fn ranges(plot: &Plot) -> Result<((f64, f64), (f64, f64))> {
     let fl = floors(plot);
     let points = || {
         plot.series
@@ -362,7 +371,8 @@ where
         .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
 }
 
-/// The pixels a legend should not cover: the data, the guide lines and the guides' labels.
+/// The pixels a legend should not cover: the data (lines every 6 px along them), the guide
+/// lines and the guides' labels.
 fn obstacles<X, Y>(plot: &Plot, fl: (f64, f64), chart: &Chart<'_, '_, X, Y>) -> Vec<(i32, i32)>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -384,14 +394,30 @@ where
             }
         })
     });
-    let mut pixels: Vec<(i32, i32)> = plot
-        .series
-        .iter()
-        .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
-        .chain(guides)
+    let mut pixels: Vec<(i32, i32)> = guides
         .filter(|&(x, y)| drawable(plot, fl, x, y))
         .map(|p| chart.backend_coord(&p))
         .collect();
+    for s in &plot.series {
+        let drawn: Vec<(i32, i32)> = drawable_points(plot, fl, s)
+            .into_iter()
+            .map(|p| chart.backend_coord(&p))
+            .collect();
+        pixels.extend(drawn.first());
+        for pair in drawn.windows(2) {
+            // A line counts along its length (a thinned line keeps only its corners).
+            let [(x0, y0), (x1, y1)] =
+                [pair[0], pair[1]].map(|(x, y)| (f64::from(x), f64::from(y)));
+            let steps = match s.style {
+                Style::Points(_) => 1,
+                _ => ((x1 - x0).abs().max((y1 - y0).abs()) / 6.0).clamp(1.0, 200.0) as i32,
+            };
+            pixels.extend((1..=steps).map(|k| {
+                let f = f64::from(k) / f64::from(steps);
+                ((x0 + f * (x1 - x0)) as i32, (y0 + f * (y1 - y0)) as i32)
+            }));
+        }
+    }
     // So do the guides' labels (placed as in `draw_guides`), a point every 6 px along each.
     let mut verticals = 0;
     for g in &plot.guides {
@@ -420,12 +446,7 @@ where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let points: Vec<(f64, f64)> =
-        s.x.iter()
-            .copied()
-            .zip(s.y.iter().copied())
-            .filter(|&(x, y)| drawable(plot, fl, x, y))
-            .collect();
+    let points = drawable_points(plot, fl, s);
     let points = if s.style == Style::Steps {
         staircase(&points)
     } else {

@@ -202,7 +202,12 @@ fn with_grid(mut plot: Plot, r: &RunResult, view: RootLocusView) -> Plot {
             .map(|p| p[1])
             .chain(curve.points.iter().rev().map(|p| -p[1]))
             .collect();
-        plot = plot.with_series(Series::line("", x, y).styled(Style::Faint).colored(5));
+        plot = plot.with_series(
+            Series::line("", x, y)
+                .as_curve()
+                .styled(Style::Faint)
+                .colored(5),
+        );
     }
     let (curves, name, at_start) = match view {
         RootLocusView::Full => (&r.z_plane_grid.frequency_curves, "ωn", true),
@@ -225,13 +230,10 @@ fn bode_plots(d: &DesignOutcome) -> Vec<Plot> {
     let m = &d.predicted.margins;
     let mut mag = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("magnitude (dB)"))
         .titled("loop gain L = DG and closed loop T")
-        .with_series(Series::line(
-            "|L|",
-            b.omega_rad_s.clone(),
-            b.magnitude_db.clone(),
-        ))
+        .with_series(Series::line("|L|", b.omega_rad_s.clone(), b.magnitude_db.clone()).as_curve())
         .with_series(
             Series::line("|T|", cl.omega_rad_s.clone(), cl.magnitude_db.clone())
+                .as_curve()
                 .styled(Style::Dashed)
                 .colored(2),
         )
@@ -240,7 +242,11 @@ fn bode_plots(d: &DesignOutcome) -> Vec<Plot> {
     let mut phase = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("∠L (°)"))
         .titled("phase of L")
         .without_legend()
-        .with_series(Series::line("∠L", b.omega_rad_s.clone(), b.phase_deg.clone()).colored(1))
+        .with_series(
+            Series::line("∠L", b.omega_rad_s.clone(), b.phase_deg.clone())
+                .as_curve()
+                .colored(1),
+        )
         .with_guide(Orientation::Horizontal, -180.0, "−180°")
         .sized(470, 280);
     if let Some(pm) = m.phase_margin {
@@ -366,16 +372,15 @@ fn root_locus_plot(r: &RunResult, d: &DesignOutcome, view: RootLocusView) -> Plo
     plot = with_grid(plot, r, view);
     let locus = &d.root_locus;
     let branches = locus.poles.first().map_or(0, |p| p.len());
-    let step = (locus.gains.len() / 400).max(1);
     for j in 0..branches {
-        let pts: Vec<_> = locus.poles.iter().step_by(step).map(|row| row[j]).collect();
-        let label = "";
+        // Every computed gain: the figure keeps the points that show (`thinned`).
         plot = plot.with_series(
             Series::line(
-                label,
-                pts.iter().map(|z| z.re).collect(),
-                pts.iter().map(|z| z.im).collect(),
+                "",
+                locus.poles.iter().map(|row| row[j].re).collect(),
+                locus.poles.iter().map(|row| row[j].im).collect(),
             )
+            .as_curve()
             .colored(0),
         );
     }

@@ -198,6 +198,7 @@ pub(super) fn unit_circle() -> Series {
         })
         .unzip();
     Series::line("unit circle", x, y)
+        .as_curve()
         .styled(Style::Faint)
         .colored(6)
 }

@@ -26,7 +26,7 @@ use servolab::pipeline::{LabRig, OutputFile, RunResult};
 
 use crate::error::Result;
 use crate::html::{Block, Document, Figure};
-use crate::plot::{CSV_HEADER, Plot, render_svg};
+use crate::plot::{CSV_HEADER, Plot, render_svg, thinned};
 
 /// The rendered report: the page and the figure files.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +91,8 @@ impl Figures {
         panels: &[Plot],
         caption: &str,
     ) -> Result<Block> {
+        // The SVG and the CSV draw the same points: those that show.
+        let panels = panels.iter().map(thinned).collect::<Result<Vec<_>>>()?;
         let svgs = panels.iter().map(render_svg).collect::<Result<Vec<_>>>()?;
         let mut csv = CSV_HEADER.to_string();
         for (i, p) in panels.iter().enumerate() {
