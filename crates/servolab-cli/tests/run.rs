@@ -55,7 +55,7 @@ fn expected_files() -> Vec<PathBuf> {
     .collect();
     for kind in ["p", "pi", "lead", "pd", "pid", "pidlead"] {
         v.push(PathBuf::from(format!("controllers/sl{kind}.m")));
-        v.push(PathBuf::from(format!("designs/{kind}-analytic.json")));
+        v.push(PathBuf::from(format!("designs/{kind}-pole-placement.json")));
     }
     for kind in ["lead", "pd", "pid", "pidlead"] {
         v.push(PathBuf::from(format!("designs/{kind}-tuned.json")));
@@ -416,9 +416,12 @@ fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
         "{err}"
     );
     assert_eq!(contents_under(&out), before);
-    // Once it is moved away the run works, keeps other files and drops the stale temporary.
+    // Once it is moved away the run works, keeps other files and drops the stale temporary,
+    // and the figure and design files of an earlier run that this one does not write.
     std::fs::rename(out.join("summary.json"), dir.path().join("moved")).unwrap();
     std::fs::write(out.join("notes.txt"), b"keep").unwrap();
+    std::fs::write(out.join("figures/99-old.svg"), b"<svg/>").unwrap();
+    std::fs::write(out.join("designs/p-analytic.json"), b"{}").unwrap();
     assert!(run_into(&out, &["--seed", "1"]).status.success());
     let mut expected = expected_files();
     expected.push("notes.txt".into());
@@ -429,6 +432,7 @@ fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
         .partition(|p| p.starts_with("figures"));
     assert_eq!(others, expected);
     assert!(!figures.is_empty(), "the re-run wrote no figures");
+    assert!(!figures.contains(&PathBuf::from("figures/99-old.svg")));
 }
 
 #[test]
@@ -481,12 +485,18 @@ fn an_infeasible_tune_is_reported_not_fatal() {
     for f in failures {
         let kind = f["kind"].as_str().unwrap();
         assert!(
-            stdout.contains(&format!("no {kind} design by tuning")),
+            stdout.contains(&format!("no {kind} design (tuned)")),
             "{stdout}"
         );
         assert!(f["reason"].as_str().unwrap().contains("constraints"));
     }
     // Every form still has its pole-placement design.
     let designs = summary["designs"].as_array().unwrap();
-    assert!(designs.iter().filter(|d| d["method"] == "analytic").count() == 6);
+    assert!(
+        designs
+            .iter()
+            .filter(|d| d["method"] == "pole_placement")
+            .count()
+            == 6
+    );
 }

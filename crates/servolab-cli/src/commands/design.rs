@@ -33,7 +33,8 @@ struct DesignReport<'a> {
     kind: ControllerKind,
     controller: &'a Controller,
     bandwidth: &'a TrajectoryBandwidth,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// The pole-placement details, under the name the tables and files use.
+    #[serde(rename = "pole_placement", skip_serializing_if = "Option::is_none")]
     analytic: Option<&'a AnalyticDesign>,
     #[serde(skip_serializing_if = "Option::is_none")]
     tuning: Option<&'a TuningSummary>,

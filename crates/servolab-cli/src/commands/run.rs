@@ -11,7 +11,7 @@
 //!   summary.json                   predicted and lab figures of every design
 //!   model.json                     the chosen model (accepted by --model)
 //!   controllers/<initials><type>.m the submitted controller of each form
-//!   designs/<type>-<method>.json   every design (analytic and tuned) with its plant
+//!   designs/<type>-<method>.json   every design (method pole-placement or tuned) with its plant
 //!   data.mat, data.rig.json        the rig's experiments and its parameters (rig runs only)
 //! ```
 //!
@@ -22,11 +22,11 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use servolab::export::controller_files::DesignMethod;
 use servolab::export::transaction::OutputTransaction;
 use servolab::export::{Overwrite, write_atomic};
 use servolab::pipeline::config::{EXAMPLE_CONFIG, RunConfig};
-use servolab::pipeline::{OutputFile, RunResult, run_pipeline};
+use servolab::pipeline::{DESIGNS_FOLDER, OutputFile, RunResult, run_pipeline};
+use servolab_report::run::FIGURES_FOLDER;
 
 use crate::args::{ConfigCommand, RunArgs};
 use crate::progress::Bars;
@@ -53,6 +53,8 @@ fn run_into(args: &RunArgs, config: &RunConfig, transaction: OutputTransaction) 
     files.extend(report.into_outputs());
     refuse_overwriting_inputs(config, &out_dir, &files)?;
     transaction
+        .replacing_folder(DESIGNS_FOLDER)
+        .replacing_folder(FIGURES_FOLDER)
         .commit(
             files
                 .iter()
@@ -163,7 +165,7 @@ fn print_summary(
     writeln!(out)?;
     writeln!(
         out,
-        "{:<8} {:<8} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}",
+        "{:<8} {:<14} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}",
         "form", "method", "parameters", "pred RMS", "lab RMS", "peak |v|", "GM dB", "PM deg"
     )?;
     let opt = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |v| format!("{v:.d$}"));
@@ -175,12 +177,9 @@ fn print_summary(
             .collect();
         writeln!(
             out,
-            "{:<8} {:<8} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
+            "{:<8} {:<14} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
             row.kind.to_string(),
-            match row.method {
-                servolab::export::controller_files::DesignMethod::Analytic => "placed",
-                servolab::export::controller_files::DesignMethod::Tuned => "tuned",
-            },
+            row.method.name(),
             params.join(" "),
             opt(row.predicted_rms_error_counts, 2),
             opt(row.lab_rms_error_counts, 2),
@@ -195,11 +194,13 @@ fn print_summary(
         "(* the submitted design of its form; RMS in counts, peak |v| in V)"
     )?;
     for f in &s.failures {
-        let method = match f.method {
-            DesignMethod::Analytic => "pole placement",
-            DesignMethod::Tuned => "tuning",
-        };
-        writeln!(out, "no {} design by {method}: {}", f.kind, f.reason)?;
+        writeln!(
+            out,
+            "no {} design ({}): {}",
+            f.kind,
+            f.method.name(),
+            f.reason
+        )?;
     }
     writeln!(out)?;
     writeln!(

@@ -4,7 +4,7 @@
 use servolab::export::controller_files::DesignMethod;
 use servolab::pipeline::RunResult;
 
-use super::{Figures, lab_label, method_name};
+use super::{Figures, lab_label};
 use crate::error::Result;
 use crate::format;
 use crate::html::{Block, Section, Table};
@@ -21,7 +21,7 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
         .map(|row| {
             vec![
                 format!("{}{}", row.kind, if row.submitted { " *" } else { "" }),
-                method_name(row.method).into(),
+                row.method.name().into(),
                 row.parameters
                     .iter()
                     .map(|(n, v)| format!("{n} = {}", format::number(*v, 5)))
@@ -60,9 +60,9 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     blocks.push(Block::Paragraph(discussion(r)));
     for f in &r.failures {
         blocks.push(Block::Paragraph(format!(
-            "No {} design by {}: {}",
+            "No {} design ({}): {}",
             f.kind,
-            method_name(f.method),
+            f.method.name(),
             f.reason
         )));
     }
@@ -201,7 +201,7 @@ fn tradeoff(r: &RunResult, figures: &mut Figures) -> Result<Block> {
                     "{}{}",
                     d.kind,
                     match d.method {
-                        DesignMethod::Analytic => "",
+                        DesignMethod::PolePlacement => "",
                         DesignMethod::Tuned => " tuned",
                     }
                 ),

@@ -7,7 +7,7 @@ use servolab::pipeline::{DesignOutcome, RunResult};
 use servolab::simulate::LoopSamples;
 
 use super::summary::misses;
-use super::{Figures, lab_label, method_name};
+use super::{Figures, lab_label};
 use crate::error::Result;
 use crate::format;
 use crate::html::{Block, Section, Table};
@@ -39,7 +39,7 @@ fn design_block(
     figures: &mut Figures,
 ) -> Result<Block> {
     let p = &d.predicted;
-    let name = format!("{} ({})", d.kind, method_name(d.method));
+    let name = format!("{} ({})", d.kind, d.method.name());
     let missed = misses(r, d);
     let params = parameter_text(p);
     let summary = summary_line(r, d, &name, &missed);
@@ -72,7 +72,7 @@ fn design_block(
                 .into(),
         }),
         figures.plot(
-            &format!("{kind} {} root locus", method_name(d.method)),
+            &format!("{kind} {} root locus", d.method.name()),
             3,
             &[
                 root_locus_plot(r, d, RootLocusView::Full),
@@ -82,13 +82,13 @@ fn design_block(
             &format!("{name}: root locus of D(z)G(z) over the gain K on the z-plane grid of constant ζ and constant ωn (rad/s), ωn labelled on the unit disk, ζ near z = 1; × open-loop poles, ○ zeros, ■ the closed-loop poles of this design. Right: the closed-loop unit-step response on the chosen model."),
         )?,
         figures.plot(
-            &format!("{kind} {} bode", method_name(d.method)),
+            &format!("{kind} {} bode", d.method.name()),
             2,
             &bode_plots(d),
             &bode_caption(&name, d),
         )?,
         figures.plot(
-            &format!("{kind} {} trajectory", method_name(d.method)),
+            &format!("{kind} {} trajectory", d.method.name()),
             3,
             &run_plots(r, d),
             &match r.lab_rig {

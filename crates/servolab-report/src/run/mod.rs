@@ -21,12 +21,15 @@ mod trajectory;
 
 use std::path::PathBuf;
 
-use servolab::export::controller_files::DesignMethod;
 use servolab::pipeline::{LabRig, OutputFile, RunResult};
 
 use crate::error::Result;
 use crate::html::{Block, Document, Figure};
 use crate::plot::{CSV_HEADER, Plot, render_svg, thinned};
+
+/// The folder of the figure files, which a run writes as a whole (a re-run with fewer figures
+/// leaves none of the old ones).
+pub const FIGURES_FOLDER: &str = "figures";
 
 /// The rendered report: the page and the figure files.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,7 +118,7 @@ impl Figures {
         csv: Option<String>,
     ) -> Block {
         self.count += 1;
-        let stem = format!("figures/{:02}-{}", self.count, slug(name));
+        let stem = format!("{FIGURES_FOLDER}/{:02}-{}", self.count, slug(name));
         self.files.push(OutputFile {
             relative_path: PathBuf::from(format!("{stem}.svg")),
             bytes: crate::plot::svg::stack(&panels, columns).into_bytes(),
@@ -149,14 +152,6 @@ fn slug(name: &str) -> String {
         }
     }
     out.trim_end_matches('-').to_string()
-}
-
-/// The method as the tables, the file names and `summary.json` call it.
-pub(crate) fn method_name(m: DesignMethod) -> &'static str {
-    match m {
-        DesignMethod::Analytic => "pole placement",
-        DesignMethod::Tuned => "tuned",
-    }
 }
 
 /// What the lab figures come from, for column heads and legends.

@@ -6,7 +6,7 @@ use servolab::export::controller_files::{DesignMethod, MFile};
 use servolab::identify::structure::{Method, Variant};
 use servolab::pipeline::{DataSource, DesignOutcome, LabRig, RunResult};
 
-use super::{lab_label, method_name};
+use super::lab_label;
 use crate::format;
 use crate::html::{Block, Section, Table};
 
@@ -188,7 +188,7 @@ pub(super) fn section(r: &RunResult) -> Section {
             let p = &d.predicted;
             let missed: Vec<String> = misses(r, d).into_iter().map(|m| m.what).collect();
             vec![
-                format!("{} ({})", d.kind, method_name(d.method)),
+                format!("{} ({})", d.kind, d.method.name()),
                 d.kind.formula().to_string(),
                 parameters(d),
                 format::optional(p.rms_error_counts, 4),
@@ -261,7 +261,7 @@ fn next_steps(r: &RunResult, submitted: &[&DesignOutcome]) -> Vec<String> {
                 format!(
                     "Next for {} ({}): {} — {}.",
                     d.kind,
-                    method_name(d.method),
+                    d.method.name(),
                     m.what,
                     m.advice
                 )
@@ -270,9 +270,9 @@ fn next_steps(r: &RunResult, submitted: &[&DesignOutcome]) -> Vec<String> {
         .collect();
     for f in &r.failures {
         items.push(format!(
-            "No {} design by {}: {}",
+            "No {} design ({}): {}",
             f.kind,
-            method_name(f.method),
+            f.method.name(),
             f.reason
         ));
     }

@@ -244,14 +244,43 @@ pub const DESIGN_FORMAT: &str = "servolab-design";
 /// The version this build writes and reads.
 pub const DESIGN_VERSION: u32 = 1;
 
-/// How a design was obtained.
+/// How a design was obtained. One name for each in tables, file names and JSON:
+/// [`DesignMethod::name`], [`DesignMethod::file_name_part`], and `"pole_placement"` /
+/// `"tuned"` in JSON (`"analytic"`, the name before, still reads as pole placement).
+///
+/// ```
+/// use servolab::export::controller_files::DesignMethod;
+/// let m = DesignMethod::PolePlacement;
+/// assert_eq!((m.name(), m.file_name_part()), ("pole placement", "pole-placement"));
+/// assert_eq!(serde_json::to_string(&m).unwrap(), "\"pole_placement\"");
+/// assert_eq!(serde_json::from_str::<DesignMethod>("\"analytic\"").unwrap(), m);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DesignMethod {
     /// Pole placement by the angle and magnitude conditions ([`crate::design::analytic`]).
-    Analytic,
+    #[serde(alias = "analytic")]
+    PolePlacement,
     /// Automatic tuning ([`crate::design::tune`]).
     Tuned,
+}
+
+impl DesignMethod {
+    /// The name in tables and captions: "pole placement", "tuned".
+    pub fn name(self) -> &'static str {
+        match self {
+            DesignMethod::PolePlacement => "pole placement",
+            DesignMethod::Tuned => "tuned",
+        }
+    }
+
+    /// The name in file names (`designs/lead-pole-placement.json`): "pole-placement", "tuned".
+    pub fn file_name_part(self) -> &'static str {
+        match self {
+            DesignMethod::PolePlacement => "pole-placement",
+            DesignMethod::Tuned => "tuned",
+        }
+    }
 }
 
 /// A JSON design file: the controller, the plant it was designed on and its predicted figures.
@@ -422,7 +451,7 @@ mod tests {
         let plant = crate::brief::g1_zoh(0.04).unwrap();
         let file = DesignFile::new(
             crate::brief::default_lead(),
-            DesignMethod::Analytic,
+            DesignMethod::PolePlacement,
             plant.clone(),
             (16.0, 3.0, 0.01),
             "test",

@@ -10,7 +10,9 @@
 //! 1. refuses an output whose place holds a folder (or whose folder is a file), before writing;
 //! 2. fills the staging folder with hard links to (or, where linking fails, copies of) every file
 //!    of the current folder that is not an output, so nothing else in the folder changes; stale
-//!    temporaries of older versions (`.<file>.tmp-<pid>`) are left out, which cleans them;
+//!    temporaries of older versions (`.<file>.tmp-<pid>`) are left out, which cleans them, and
+//!    so is everything in the folders the outputs own ([`OutputTransaction::replacing_folder`]:
+//!    a run that writes fewer figures leaves none of the old ones);
 //! 3. writes every output into the staging folder and flushes each to disk;
 //! 4. swaps the staging folder and the target in one step (Linux `renameat2` with
 //!    `RENAME_EXCHANGE`), and removes the old folder, now in the staging place.
@@ -50,6 +52,8 @@ pub struct OutputTransaction {
     target: PathBuf,
     staging: PathBuf,
     created: Vec<PathBuf>,
+    /// Folders (relative to the target) whose old files are not kept.
+    replaced: HashSet<PathBuf>,
     lock_path: PathBuf,
     _lock: fs::File,
 }
@@ -113,6 +117,7 @@ impl OutputTransaction {
             target,
             staging,
             created,
+            replaced: HashSet::new(),
             lock_path,
             _lock: lock,
         })
@@ -121,6 +126,13 @@ impl OutputTransaction {
     /// The folder the transaction writes.
     pub fn target(&self) -> &Path {
         &self.target
+    }
+
+    /// The same transaction with `folder` (relative to the target) owned by the outputs: the
+    /// commit writes it as a whole, keeping none of its old files that are not outputs.
+    pub fn replacing_folder(mut self, folder: impl Into<PathBuf>) -> Self {
+        self.replaced.insert(folder.into());
+        self
     }
 
     /// Writes `files` (paths relative to the target) as the new contents of their places and
@@ -142,7 +154,8 @@ impl OutputTransaction {
     ) -> Result<()> {
         let outputs = check_outputs(&self.target, files)?;
         if self.target.exists() {
-            mirror(&self.target, &self.staging, Path::new(""), &outputs)?;
+            let skipped: HashSet<PathBuf> = outputs.union(&self.replaced).cloned().collect();
+            mirror(&self.target, &self.staging, Path::new(""), &skipped)?;
         }
         for (index, (relative, bytes)) in files.iter().enumerate() {
             let path = self.staging.join(relative);
@@ -323,7 +336,8 @@ fn check_outputs(target: &Path, files: &[(&Path, &[u8])]) -> Result<HashSet<Path
     Ok(outputs)
 }
 
-/// Recreates `from/relative` in `to/relative`, without the outputs and stale temporaries.
+/// Recreates `from/relative` in `to/relative`, without `skipped` (the outputs and the replaced
+/// folders) and stale temporaries.
 fn mirror(from: &Path, to: &Path, relative: &Path, outputs: &HashSet<PathBuf>) -> Result<()> {
     let source_dir = from.join(relative);
     let entries = fs::read_dir(&source_dir).map_err(|e| io_error(&source_dir, e))?;
@@ -484,6 +498,37 @@ mod tests {
             .map(|e| e.file_name().to_string_lossy().into_owned())
             .collect();
         assert_eq!(hidden.len(), 2, "only the folder and its lock: {hidden:?}");
+        fs::remove_dir_all(&place).unwrap();
+    }
+
+    /// A replaced folder keeps none of its old files; the other folders keep theirs.
+    #[test]
+    fn a_replaced_folder_keeps_no_old_files() {
+        let place = scratch("replaced");
+        let target = place.join("out");
+        commit(&target, &outputs(b" old"), None).unwrap();
+        fs::write(target.join("designs/p-analytic.json"), b"an older run's").unwrap();
+        fs::write(target.join("controllers/mine.m"), b"a student's").unwrap();
+        let files = outputs(b" new");
+        let files: Vec<(&Path, &[u8])> = files
+            .iter()
+            .map(|(p, b)| (p.as_path(), b.as_slice()))
+            .collect();
+        OutputTransaction::begin(&target)
+            .unwrap()
+            .replacing_folder("designs")
+            .commit(files)
+            .unwrap();
+        let after = snapshot(&target);
+        assert!(!after.contains_key(Path::new("designs/p-analytic.json")));
+        assert_eq!(
+            after[Path::new("designs/lead-tuned.json")].as_deref(),
+            Some(&b"designs/lead-tuned.json new"[..])
+        );
+        assert_eq!(
+            after[Path::new("controllers/mine.m")].as_deref(),
+            Some(&b"a student's"[..])
+        );
         fs::remove_dir_all(&place).unwrap();
     }
 

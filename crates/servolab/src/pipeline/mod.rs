@@ -202,6 +202,10 @@ pub struct RunResult {
     pub lab_sample_time_s: Option<f64>,
 }
 
+/// The folder of the design files (`designs/<type>-<method>.json`), which a run writes as a
+/// whole: files of an earlier run in it that this run does not write are not kept.
+pub const DESIGNS_FOLDER: &str = "designs";
+
 /// An output file: its path relative to the output folder and its bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputFile {
@@ -417,12 +421,12 @@ impl RunResult {
                 (rms, peak, chatter),
                 d.rule.clone(),
             );
-            let method = match d.method {
-                DesignMethod::Analytic => "analytic",
-                DesignMethod::Tuned => "tuned",
-            };
             files.push(OutputFile {
-                relative_path: Path::new("designs").join(format!("{}-{method}.json", d.kind)),
+                relative_path: Path::new(DESIGNS_FOLDER).join(format!(
+                    "{}-{}.json",
+                    d.kind,
+                    d.method.file_name_part()
+                )),
                 bytes: file.to_json().into_bytes(),
             });
         }

@@ -285,7 +285,7 @@ fn outcome_of_analytic(inputs: &DesignInputs<'_>, a: &AnalyticDesign) -> Result<
     let (plant, reference) = (inputs.plant, inputs.reference);
     Ok(DesignOutcome {
         kind: a.kind,
-        method: DesignMethod::Analytic,
+        method: DesignMethod::PolePlacement,
         rule: format!(
             "pole placement at ζ = {:.3}, ωn = {:.3} rad/s: {}",
             a.target.damping_ratio, a.target.natural_frequency_rad_s, a.rule
@@ -348,7 +348,7 @@ fn mark_submitted(designs: &mut [DesignOutcome]) {
             .position(|d| d.kind == kind && d.method == DesignMethod::Tuned);
         let analytic = designs
             .iter()
-            .position(|d| d.kind == kind && d.method == DesignMethod::Analytic);
+            .position(|d| d.kind == kind && d.method == DesignMethod::PolePlacement);
         if let Some(i) = tuned.or(analytic) {
             designs[i].submitted = true;
         }
