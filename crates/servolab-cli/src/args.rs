@@ -563,10 +563,12 @@ With --data FILE the designs are not evaluated on the rig: it is not your hardwa
 [lab] evaluate = \"always\" in a --config file to evaluate them on a generic rig anyway; the
 report then labels every lab figure as coming from a generic rig.
 
-Outputs (the folder, default servolab-out/): report.html, summary.json, model.json,
-controllers/<initials><type>.m (the submitted design of each form), designs/<type>-<method>.json,
+Outputs (the folder, default servolab-out/): report.html with every figure also in
+figures/NN-name.svg and .csv, summary.json, model.json, controllers/<initials><type>.m (the
+submitted design of each form), designs/<type>-<method>.json (method pole-placement or tuned),
 and for rig runs data.mat and data.rig.json. Everything is computed before anything is written;
-each file is written atomically; only these files are replaced; the same seed gives the same
+the folder is written as one transaction; only these files are replaced, and figures/ and
+designs/ are written as a whole (no old file stays in them); the same seed gives the same
 summary.json and .m files byte for byte. Every option can come from a TOML file (--config);
 `servolab config init` writes a commented example.";
 
