@@ -7,7 +7,7 @@ use servolab::pipeline::{DesignOutcome, RunResult};
 use servolab::simulate::LoopSamples;
 
 use super::summary::misses;
-use super::{Figures, lab_label, method_name};
+use super::{Figures, lab_label};
 use crate::error::Result;
 use crate::format;
 use crate::html::{Block, Section, Table};
@@ -39,7 +39,7 @@ fn design_block(
     figures: &mut Figures,
 ) -> Result<Block> {
     let p = &d.predicted;
-    let name = format!("{} ({})", d.kind, method_name(d.method));
+    let name = format!("{} ({})", d.kind, d.method.name());
     let missed = misses(r, d);
     let params = parameter_text(p);
     let summary = summary_line(r, d, &name, &missed);
@@ -72,7 +72,7 @@ fn design_block(
                 .into(),
         }),
         figures.plot(
-            &format!("{kind} {} root locus", method_name(d.method)),
+            &format!("{kind} {} root locus", d.method.name()),
             3,
             &[
                 root_locus_plot(r, d, RootLocusView::Full),
@@ -82,13 +82,13 @@ fn design_block(
             &format!("{name}: root locus of D(z)G(z) over the gain K on the z-plane grid of constant ζ and constant ωn (rad/s), ωn labelled on the unit disk, ζ near z = 1; × open-loop poles, ○ zeros, ■ the closed-loop poles of this design. Right: the closed-loop unit-step response on the chosen model."),
         )?,
         figures.plot(
-            &format!("{kind} {} bode", method_name(d.method)),
+            &format!("{kind} {} bode", d.method.name()),
             2,
             &bode_plots(d),
             &bode_caption(&name, d),
         )?,
         figures.plot(
-            &format!("{kind} {} trajectory", method_name(d.method)),
+            &format!("{kind} {} trajectory", d.method.name()),
             3,
             &run_plots(r, d),
             &match r.lab_rig {
@@ -202,7 +202,12 @@ fn with_grid(mut plot: Plot, r: &RunResult, view: RootLocusView) -> Plot {
             .map(|p| p[1])
             .chain(curve.points.iter().rev().map(|p| -p[1]))
             .collect();
-        plot = plot.with_series(Series::line("", x, y).styled(Style::Faint).colored(5));
+        plot = plot.with_series(
+            Series::line("", x, y)
+                .as_curve()
+                .styled(Style::Faint)
+                .colored(5),
+        );
     }
     let (curves, name, at_start) = match view {
         RootLocusView::Full => (&r.z_plane_grid.frequency_curves, "ωn", true),
@@ -225,13 +230,10 @@ fn bode_plots(d: &DesignOutcome) -> Vec<Plot> {
     let m = &d.predicted.margins;
     let mut mag = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("magnitude (dB)"))
         .titled("loop gain L = DG and closed loop T")
-        .with_series(Series::line(
-            "|L|",
-            b.omega_rad_s.clone(),
-            b.magnitude_db.clone(),
-        ))
+        .with_series(Series::line("|L|", b.omega_rad_s.clone(), b.magnitude_db.clone()).as_curve())
         .with_series(
             Series::line("|T|", cl.omega_rad_s.clone(), cl.magnitude_db.clone())
+                .as_curve()
                 .styled(Style::Dashed)
                 .colored(2),
         )
@@ -240,7 +242,11 @@ fn bode_plots(d: &DesignOutcome) -> Vec<Plot> {
     let mut phase = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("∠L (°)"))
         .titled("phase of L")
         .without_legend()
-        .with_series(Series::line("∠L", b.omega_rad_s.clone(), b.phase_deg.clone()).colored(1))
+        .with_series(
+            Series::line("∠L", b.omega_rad_s.clone(), b.phase_deg.clone())
+                .as_curve()
+                .colored(1),
+        )
         .with_guide(Orientation::Horizontal, -180.0, "−180°")
         .sized(470, 280);
     if let Some(pm) = m.phase_margin {
@@ -366,16 +372,15 @@ fn root_locus_plot(r: &RunResult, d: &DesignOutcome, view: RootLocusView) -> Plo
     plot = with_grid(plot, r, view);
     let locus = &d.root_locus;
     let branches = locus.poles.first().map_or(0, |p| p.len());
-    let step = (locus.gains.len() / 400).max(1);
     for j in 0..branches {
-        let pts: Vec<_> = locus.poles.iter().step_by(step).map(|row| row[j]).collect();
-        let label = "";
+        // Every computed gain: the figure keeps the points that show (`thinned`).
         plot = plot.with_series(
             Series::line(
-                label,
-                pts.iter().map(|z| z.re).collect(),
-                pts.iter().map(|z| z.im).collect(),
+                "",
+                locus.poles.iter().map(|row| row[j].re).collect(),
+                locus.poles.iter().map(|row| row[j].im).collect(),
             )
+            .as_curve()
             .colored(0),
         );
     }
