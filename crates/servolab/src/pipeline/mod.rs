@@ -34,6 +34,7 @@
 
 pub mod config;
 pub mod stages;
+pub mod state_space;
 
 use std::path::{Path, PathBuf};
 
@@ -200,6 +201,8 @@ pub struct RunResult {
     pub lab_rig: Option<LabRig>,
     /// The lab rig's sample time, seconds (a generic rig takes the data's).
     pub lab_sample_time_s: Option<f64>,
+    /// Part II: the state-space designs ([`state_space`]).
+    pub state_space: state_space::StateSpaceStage,
 }
 
 /// An output file: its path relative to the output folder and its bytes.
@@ -237,12 +240,22 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         loop_options,
     };
     let mut stage = stages::design_stage(config, &inputs, progress)?;
+    progress.stage("state-space design");
+    let friction_v = identification.friction.coulomb_v;
+    let mut part_two = state_space::design_for_run(config, &model_set[0], friction_v, &reference)?;
     let lab_rig = lab_rig_choice(config, &data_source);
     let lab_sample_time_s = match &lab_rig {
         Some(which) => {
             progress.stage("lab evaluation");
             let rig = stages::lab_rig(config, which, data_rig, time_base)?;
             stages::lab_stage(config, &rig, &mut stage.designs, inputs.reference)?;
+            let options = state_space::evaluation_options(config);
+            state_space::state_space_lab_stage(
+                &mut part_two,
+                &rig,
+                &reference.trajectory,
+                &options,
+            )?;
             Some(rig.timing.sample_time_s)
         }
         None => None,
@@ -263,6 +276,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         failures: stage.failures,
         lab_rig,
         lab_sample_time_s,
+        state_space: part_two,
     })
 }
 
@@ -426,6 +440,14 @@ impl RunResult {
                 bytes: file.to_json().into_bytes(),
             });
         }
+        for d in &self.state_space.designs {
+            let text =
+                crate::statespace::mfile::to_text(&d.design, d.predicted.metrics.rms_error_counts);
+            files.push(OutputFile {
+                relative_path: Path::new("controllers").join(&d.file_name),
+                bytes: text.into_bytes(),
+            });
+        }
         files.push(OutputFile {
             relative_path: "summary.json".into(),
             bytes: self.summary_json()?.into_bytes(),
@@ -439,7 +461,7 @@ impl RunResult {
             .designs
             .iter()
             .map(|d| SummaryRow {
-                kind: d.kind,
+                kind: DesignKind::Form(d.kind),
                 method: d.method,
                 submitted: d.submitted,
                 parameters: d
@@ -457,7 +479,14 @@ impl RunResult {
                 phase_margin_deg: d.predicted.margins.phase_margin.map(|p| p.phase_margin_deg),
                 closed_loop_stable: d.predicted.margins.closed_loop_stable,
                 lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
+                structure: None,
             })
+            .chain(
+                self.state_space
+                    .designs
+                    .iter()
+                    .map(state_space::summary_row),
+            )
             .collect();
         Summary {
             format: "servolab-summary".into(),
@@ -519,12 +548,40 @@ pub struct Summary {
     pub failures: Vec<DesignFailure>,
 }
 
+/// What a summary row is: one of Part I's forms, or a Part II state-space design (`"ss"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DesignKind {
+    /// A transfer-function form of Part I.
+    Form(ControllerKind),
+    /// A state-space design of Part II.
+    StateSpace,
+}
+
+impl std::fmt::Display for DesignKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DesignKind::Form(kind) => kind.fmt(f),
+            DesignKind::StateSpace => f.write_str("ss"),
+        }
+    }
+}
+
+impl Serialize for DesignKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            DesignKind::Form(kind) => kind.serialize(s),
+            DesignKind::StateSpace => s.serialize_str("ss"),
+        }
+    }
+}
+
 /// One design in the summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SummaryRow {
-    /// The form.
-    pub kind: ControllerKind,
-    /// Pole placement or tuning.
+    /// The form, or `ss` for a state-space design.
+    pub kind: DesignKind,
+    /// Pole placement or tuning (Part II designs, placed or by LQR, are computed: `analytic`;
+    /// their `structure` says how).
     pub method: DesignMethod,
     /// Whether it is in `<initials><type>.m`.
     pub submitted: bool,
@@ -546,4 +603,7 @@ pub struct SummaryRow {
     pub closed_loop_stable: bool,
     /// Whether the beam hit the bumpers on the rig.
     pub lab_hit_bumpers: Option<bool>,
+    /// A state-space design's structure (gain, estimator, integral action, reference input).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure: Option<state_space::StateSpaceStructure>,
 }

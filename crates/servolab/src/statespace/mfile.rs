@@ -1,7 +1,8 @@
 //! The lab file of a state-space design, `<initials>ss.m`, and reading it back.
 //!
-//! Names: `<initials>ss.m` for a design without integral action, `<initials>ssi.m` with it; a
-//! trailing `t` marks the trajectory feed-forward (`<initials>sst.m`, `<initials>ssit.m`).
+//! Names: `<initials>ss.m` for a placed design without integral action, `<initials>ssi.m` with
+//! it; a `q` after `ss` marks a gain from `dlqr` (`<initials>ssq.m`), a trailing `t` the
+//! trajectory feed-forward (`<initials>sst.m`, `<initials>ssit.m`, `<initials>ssqt.m`).
 //! The file is a MATLAB/Octave script: comment lines naming the structure (estimator kind, which
 //! gain form `L` holds, integral action and its anti-windup, the reference input), the
 //! `disp('rms error = … counts');` line, then one assignment per quantity: `T`, `Phi`, `Gam`,
@@ -24,7 +25,7 @@ use crate::statespace::estimator::{EstimatorDesign, EstimatorKind, GainForm, Red
 use crate::statespace::reference::{nbar, ramp_states};
 use crate::statespace::{StateSpace, eigenvalues};
 
-/// The file name for a design: `<initials>ss[i][t].m` (module doc).
+/// The file name for a design: `<initials>ss[q][i][t].m` (module doc).
 pub fn file_name(initials: &str, design: &Design) -> Result<String> {
     if initials.is_empty() || !initials.chars().all(|c| c.is_ascii_lowercase()) {
         return Err(Error::OutOfRange {
@@ -33,13 +34,18 @@ pub fn file_name(initials: &str, design: &Design) -> Result<String> {
             expected: "one or more lower-case letters a-z, e.g. gps".into(),
         });
     }
+    let lqr = if design.riccati_relative_residual.is_some() {
+        "q"
+    } else {
+        ""
+    };
     let integral = if design.integral.is_some() { "i" } else { "" };
     let trajectory = if design.feedforward == Feedforward::Trajectory {
         "t"
     } else {
         ""
     };
-    Ok(format!("{initials}ss{integral}{trajectory}.m"))
+    Ok(format!("{initials}ss{lqr}{integral}{trajectory}.m"))
 }
 
 fn number(x: f64) -> String {
@@ -227,6 +233,15 @@ pub struct ReadBack {
     pub predicted_rms_error_counts: Option<f64>,
 }
 
+/// Whether `text` is a state-space controller file (it assigns `Phi`), not a Part I file.
+pub fn is_state_space_text(text: &str) -> bool {
+    text.lines().any(|line| {
+        let code = line.split('%').next().unwrap_or("");
+        code.split_once('=')
+            .is_some_and(|(name, _)| name.trim() == "Phi")
+    })
+}
+
 /// Reads a file's text.
 pub fn parse(text: &str) -> Result<ReadBack> {
     let mut values = BTreeMap::new();
@@ -326,21 +341,7 @@ fn design_from_values(values: &BTreeMap<String, Value>) -> Result<Design> {
         )));
     }
     let ramp = ramp_states(&plant)?;
-    let integral = match values.get("Ki") {
-        None => None,
-        Some(_) => Some((
-            get_scalar(values, "Ki")?,
-            match get_text(values, "antiwindup", "conditional")? {
-                "conditional" => AntiWindup::ConditionalIntegration,
-                "none" => AntiWindup::None,
-                other => {
-                    return Err(malformed(format!(
-                        "antiwindup '{other}' is unknown; use 'conditional' or 'none'"
-                    )));
-                }
-            },
-        )),
-    };
+    let integral = integral_from_values(values)?;
     let feedforward = match get_text(values, "feedforward", "nbar")? {
         "nbar" => Feedforward::Nbar,
         "trajectory" => Feedforward::Trajectory,
@@ -364,16 +365,8 @@ fn design_from_values(values: &BTreeMap<String, Value>) -> Result<Design> {
     let observability = crate::statespace::analysis::rank_report(
         &crate::statespace::analysis::observability_matrix(&plant.phi, &plant.h),
     );
-    let mut closed = &plant.phi - &plant.gamma * gain.transpose();
-    if let Some((ki, _)) = integral {
-        let augmented = crate::statespace::design::augmented_with_integrator(&plant)?;
-        let mut full = DVector::zeros(n + 1);
-        full.rows_mut(0, n).copy_from(&gain);
-        full[n] = ki;
-        closed = &augmented.phi - &augmented.gamma * full.transpose();
-    }
     Ok(Design {
-        closed_loop_poles: eigenvalues(&closed)?.into_iter().map(Into::into).collect(),
+        closed_loop_poles: closed_loop_poles(&plant, &gain, integral.map(|(ki, _)| ki))?,
         friction_feedforward_v: values
             .get("friction")
             .map(|_| get_scalar(values, "friction"))
@@ -389,6 +382,42 @@ fn design_from_values(values: &BTreeMap<String, Value>) -> Result<Design> {
         controllability,
         observability,
     })
+}
+
+fn integral_from_values(values: &BTreeMap<String, Value>) -> Result<Option<(f64, AntiWindup)>> {
+    if !values.contains_key("Ki") {
+        return Ok(None);
+    }
+    let anti_windup = match get_text(values, "antiwindup", "conditional")? {
+        "conditional" => AntiWindup::ConditionalIntegration,
+        "none" => AntiWindup::None,
+        other => {
+            return Err(malformed(format!(
+                "antiwindup '{other}' is unknown; use 'conditional' or 'none'"
+            )));
+        }
+    };
+    Ok(Some((get_scalar(values, "Ki")?, anti_windup)))
+}
+
+/// The eigenvalues of Φ − ΓK, or of the augmented system's with [K, Ki].
+fn closed_loop_poles(
+    plant: &StateSpace,
+    gain: &DVector<f64>,
+    integral_gain: Option<f64>,
+) -> Result<Vec<crate::statespace::ComplexValue>> {
+    let closed = match integral_gain {
+        None => &plant.phi - &plant.gamma * gain.transpose(),
+        Some(ki) => {
+            let n = plant.order();
+            let augmented = crate::statespace::design::augmented_with_integrator(plant)?;
+            let mut full = DVector::zeros(n + 1);
+            full.rows_mut(0, n).copy_from(gain);
+            full[n] = ki;
+            &augmented.phi - &augmented.gamma * full.transpose()
+        }
+    };
+    Ok(eigenvalues(&closed)?.into_iter().map(Into::into).collect())
 }
 
 fn estimator_from_values(

@@ -240,6 +240,71 @@ pub fn position_velocity(system: &StateSpace) -> Result<StateSpace> {
     )
 }
 
+/// A 4-state realization of a type-1 plant with one lightly damped complex pair (the beam mode)
+/// in [position (counts), velocity (counts/s), mode deflection (counts), mode rate (counts/s)].
+///
+/// The first two coordinates are those of [`position_velocity`] (a steady ramp r = v·t is the
+/// state [r, v, 0, 0]); the last two span the real invariant subspace of the complex pair
+/// λ, λ̄ (the null space of Φ² − 2 Re λ Φ + |λ|² I): q₁ is the mode's contribution to the
+/// measurement (H w₁ = 1) and q₂ its rate, so that free motion gives q₁(k+1) = q₁(k) + T q₂(k).
+/// A 2-state plant gets [`position_velocity`].
+///
+/// # Errors
+/// A plant of another order, or a 4-state plant without a complex pair, or one whose mode does
+/// not reach the measurement (keep its canonical form then).
+pub fn position_velocity_mode(system: &StateSpace) -> Result<StateSpace> {
+    if system.order() == 2 {
+        return position_velocity(system);
+    }
+    let refuse = |why: &str| Error::StateSpaceDesign {
+        reason: format!(
+            "position/velocity/mode coordinates need a 2-state plant, or a 4-state plant with one \
+             complex pair seen by the measurement; this {}-state plant {why}; keep its canonical \
+             form (the trajectory feed-forward works in any coordinates)",
+            system.order()
+        ),
+    };
+    if system.order() != 4 {
+        return Err(refuse("has another order"));
+    }
+    let mode = crate::statespace::eigenvalues(&system.phi)?
+        .into_iter()
+        .filter(|z| z.im > 0.0)
+        .max_by(|a, b| a.im.total_cmp(&b.im))
+        .ok_or_else(|| refuse("has no complex pair"))?;
+    let identity = DMatrix::<f64>::identity(4, 4);
+    let quadratic =
+        &system.phi * &system.phi - &system.phi * (2.0 * mode.re) + &identity * mode.norm_sqr();
+    let svd = quadratic.svd(false, true);
+    let v_t = svd
+        .v_t
+        .ok_or_else(|| refuse("has no computable mode subspace"))?;
+    // The two smallest singular values' right singular vectors span the mode's subspace.
+    let mut order: Vec<usize> = (0..4).collect();
+    order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
+    let w: Vec<DVector<f64>> = order[..2].iter().map(|&i| v_t.row(i).transpose()).collect();
+    let seen = DVector::from_vec(vec![system.h.dot(&w[0]), system.h.dot(&w[1])]);
+    if seen.norm() < 1e-9 * system.h.norm() {
+        return Err(refuse("has a mode the measurement does not see"));
+    }
+    let w1 = (&w[0] * seen[0] + &w[1] * seen[1]) / seen.norm_squared();
+    let w2 = (&system.phi * &w1 - &w1) / system.sample_time_s;
+    let ramp = crate::statespace::reference::ramp_states(system)?;
+    let basis = DMatrix::from_columns(&[ramp.nx, ramp.nv, w1, w2]);
+    let t = basis
+        .try_inverse()
+        .ok_or_else(|| refuse("has dependent ramp and mode directions"))?;
+    system.transformed(
+        &t,
+        vec![
+            "position (counts)".into(),
+            "velocity (counts/s)".into(),
+            "beam-mode deflection (counts)".into(),
+            "beam-mode rate (counts/s)".into(),
+        ],
+    )
+}
+
 /// The transfer function H (zI − Φ)⁻¹ Γ of a realization.
 #[doc(alias = "ss2tf")]
 pub fn transfer_function(system: &StateSpace) -> Result<TransferFunction<Discrete>> {
@@ -290,6 +355,38 @@ fn check_parameter(name: &str, value: f64, ok: bool) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The position/velocity/mode coordinates of the ZOH of G1 with the beam mode keep G(z)
+    /// (compared with the canonical form's to 1e-12), hold a position at rest (Φ e₁ = e₁),
+    /// measure position plus the mode's deflection (H = [1, 0, 1, ·]) and refuse a 3-state plant.
+    #[test]
+    fn position_velocity_mode_coordinates() {
+        let g2 = zero_order_hold(
+            &motor_with_mode(6450.0, 0.4, std::f64::consts::TAU * 7.5, 0.03).unwrap(),
+            0.04,
+        )
+        .unwrap();
+        let g = transfer_function(&g2).unwrap();
+        let canonical = observer_canonical(&g).unwrap();
+        let s = position_velocity_mode(&canonical).unwrap();
+        let back = transfer_function(&s).unwrap();
+        let (n0, n1) = (g.numerator().descending(), back.numerator().descending());
+        let (d0, d1) = (
+            g.denominator().descending(),
+            back.denominator().descending(),
+        );
+        for (a, b) in n0.iter().zip(&n1).chain(d0.iter().zip(&d1)) {
+            assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{a} vs {b}");
+        }
+        let e1 = DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0]);
+        assert!((&s.phi * &e1 - &e1).norm() < 1e-12);
+        for (i, expected) in [(0, 1.0), (1, 0.0), (2, 1.0)] {
+            assert!((s.h[i] - expected).abs() < 1e-12, "H = {}", s.h);
+        }
+        let third =
+            TransferFunction::discrete(&[1.0, 0.5, 0.2], &[1.0, -1.5, 0.7, -0.1], 0.04).unwrap();
+        assert!(position_velocity_mode(&observer_canonical(&third).unwrap()).is_err());
+    }
 
     /// The companion forms' characteristic polynomial is their denominator, exactly.
     #[test]

@@ -1,0 +1,702 @@
+//! Part II of `servolab run`: state-space designs on the chosen model, run on the model (the
+//! *predicted* figures) and on the rig (the *measured* ones), like Part I's designs.
+//!
+//! **Realization.** The chosen G(z) in observer canonical form, moved to physical coordinates
+//! ([`position_velocity_mode`]): [position, velocity] for a 2-state model, [position, velocity,
+//! beam-mode deflection, beam-mode rate] for a 4-state model with a complex pair; any other
+//! model keeps its canonical states (and gets no LQR design: Bryson's maxima need states with
+//! units).
+//!
+//! **Designs** ([`design_specs`]), all with the current estimator whose gain is the
+//! steady-state Kalman filter's M (the default noise of [`KalmanNoise`]: 0.15 V of input
+//! disturbance, the ±½-count encoder quantization), fed the applied command:
+//! 1. *pole placement, N̄*: the dominant pair at Part I's ζ/ωn target, the beam-mode pair at its
+//!    identified frequency with its damping raised to [`MODE_DAMPING`], any other state's pole
+//!    at s = −3ωn; the reference enters as N̄ r, the state-space counterpart of Part I's loop;
+//! 2. *pole placement, trajectory feed-forward*: the same poles, u = u_ff − K(x̂ − x_r), plus
+//!    friction feed-forward F·sign(ṙ) at the identified Coulomb level (when the model has one);
+//! 3. *integral action*: as 2 with the integrator of y − r (its pole at s = −ωn), conditional
+//!    integration as anti-windup;
+//! 4. *LQR*: `dlqr` with Bryson's weights from [`BRYSON_POSITION_COUNTS`], the reference's peak
+//!    velocity, [`BRYSON_MODE_COUNTS`] of mode deflection (and that times ωr of rate) and the
+//!    command limit, with trajectory and friction feed-forward.
+//!
+//! **Evaluation.** Each design runs on the design model over the reference (the predicted
+//! figures and the estimator's state error from a start x̂(0) off by
+//! [`ESTIMATOR_START_ERROR_COUNTS`] in position), on the rig (the measured figures and the
+//! output estimate error y − Hx̂), and on the [`ENSEMBLE_VARIATION`] ensemble of rigs varied
+//! with seeds 1–[`ENSEMBLE_SEEDS`]. The best design ([`StateSpaceStage::best`]) is the lowest
+//! rig RMS among those within the limit on the rig that clip at most
+//! [`ENSEMBLE_SATURATION_LIMIT`] of the samples on every rig of the ensemble.
+
+use std::cell::RefCell;
+
+use serde::Serialize;
+
+use crate::design::targets::PoleTarget;
+use crate::error::{Error, Result};
+use crate::lab::evaluate::{EvaluationOptions, TravelCheck, evaluate_controller_on_rig};
+use crate::lab::rig::RigParameters;
+use crate::lti::{Discrete, TransferFunction};
+use crate::simulate::{LoopController, LoopMetrics, LoopSamples};
+use crate::statespace::analysis::{
+    RankReport, controllability_matrix, observability_matrix, rank_report,
+};
+use crate::statespace::controller::{ControllerState, StateSpaceController};
+use crate::statespace::design::{
+    AntiWindup, Design, DesignSpec, EstimatorSpec, FeedbackSpec, Feedforward, design,
+};
+use crate::statespace::estimator::{EstimatorKind, EstimatorSource, GainForm};
+use crate::statespace::place::{PlacementMethod, PoleSpec};
+use crate::statespace::realize::{observer_canonical, position_velocity_mode};
+use crate::statespace::riccati::{KalmanNoise, bryson_weights};
+use crate::statespace::simulate::{SimulationOptions, SimulationRun, simulate};
+use crate::statespace::{ComplexValue, StateSpace, eigenvalues, matrix_rows, mfile};
+use crate::trajectory::Trajectory;
+
+/// Damping ratio the designs give the beam mode (the identified one is about 0.03): enough that
+/// the loop stays stable on rigs whose mode is ±20 % off, little enough not to need a large gain.
+pub const MODE_DAMPING: f64 = 0.1;
+/// Bryson's largest acceptable position error, counts.
+pub const BRYSON_POSITION_COUNTS: f64 = 50.0;
+/// Bryson's largest acceptable beam-mode deflection, counts.
+pub const BRYSON_MODE_COUNTS: f64 = 20.0;
+/// Position error of the estimator's start in the estimator-error run, counts.
+pub const ESTIMATOR_START_ERROR_COUNTS: f64 = 20.0;
+/// The ensemble's variation, a fraction (the rig's `vary`).
+pub const ENSEMBLE_VARIATION: f64 = 0.2;
+/// The ensemble's seeds are 1 to this.
+pub const ENSEMBLE_SEEDS: u64 = 10;
+/// The largest fraction of clipped samples on any rig of the ensemble for a robust design.
+pub const ENSEMBLE_SATURATION_LIMIT: f64 = 0.05;
+
+/// The coordinates of the realization.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Coordinates {
+    /// [position, velocity] (a 2-state model).
+    PositionVelocity,
+    /// [position, velocity, mode deflection, mode rate] (a 4-state model with a mode).
+    PositionVelocityMode,
+    /// The observer canonical form (any other model).
+    ObserverCanonical,
+}
+
+/// The design model as a state-space system.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Realization {
+    /// The model's label in the identification table.
+    pub model_label: String,
+    /// Its coordinates.
+    pub coordinates: Coordinates,
+    /// What each state is, with its unit.
+    pub state_names: Vec<String>,
+    /// Φ, rows.
+    pub phi: Vec<Vec<f64>>,
+    /// Γ.
+    pub gamma: Vec<f64>,
+    /// H.
+    pub h: Vec<f64>,
+    /// Sample period, seconds.
+    pub sample_time_s: f64,
+    /// The eigenvalues of Φ.
+    pub open_loop_poles: Vec<ComplexValue>,
+    /// The beam mode (ωr rad/s, ζ) seen in Φ, if any.
+    pub mode: Option<(f64, f64)>,
+    /// Rank and condition of the controllability matrix.
+    pub controllability: RankReport,
+    /// Rank and condition of the observability matrix.
+    pub observability: RankReport,
+    /// The system itself.
+    #[serde(skip)]
+    pub system: StateSpace,
+}
+
+/// How a Part II design's gain was chosen.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum GainChoice {
+    /// Pole placement at these poles.
+    PolePlacement {
+        /// The requested poles.
+        poles: Vec<PoleSpec>,
+    },
+    /// `dlqr` with Bryson's weights.
+    Lqr {
+        /// The largest acceptable value of each state (its unit in the state names).
+        state_max: Vec<f64>,
+        /// The largest acceptable command, volts.
+        command_max_v: f64,
+    },
+}
+
+/// The structure of a Part II design, as `summary.json` states it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpaceStructure {
+    /// The gain's source.
+    pub gain: GainChoice,
+    /// The estimator.
+    pub estimator: EstimatorKind,
+    /// Which gain the estimator's `L` is.
+    pub estimator_gain_form: Option<GainForm>,
+    /// The estimator gain's source, in words.
+    pub estimator_source: String,
+    /// Integral action's anti-windup, or none.
+    pub integral: Option<AntiWindup>,
+    /// How the reference enters.
+    pub feedforward: Feedforward,
+    /// Friction feed-forward level, volts.
+    pub friction_feedforward_v: Option<f64>,
+    /// The whole structure in one line (the lab file's comment).
+    pub description: String,
+}
+
+impl StateSpaceStructure {
+    /// How the gain was found, as the tables name it: `pole placement` or `LQR`.
+    pub fn method_name(&self) -> &'static str {
+        match self.gain {
+            GainChoice::PolePlacement { .. } => "pole placement",
+            GainChoice::Lqr { .. } => "LQR",
+        }
+    }
+}
+
+/// A Part II design's run on the rig.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpaceLab {
+    /// RMS error, peak command, saturation, chatter.
+    pub metrics: LoopMetrics,
+    /// The bumper check.
+    pub travel: TravelCheck,
+    /// Per-sample t, r, y, e, v, u.
+    pub samples: LoopSamples,
+    /// y(k) − H x̂(k) per sample: what the estimate misses of the measurement, counts.
+    pub output_estimate_error_counts: Vec<f64>,
+}
+
+/// One Part II design and its figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpaceOutcome {
+    /// A short name (`placed, N̄`, `LQR`, …).
+    pub name: String,
+    /// Its lab file, `<initials>ss….m`.
+    pub file_name: String,
+    /// The structure.
+    pub structure: StateSpaceStructure,
+    /// K.
+    pub gain: Vec<f64>,
+    /// Ki, with integral action.
+    pub integral_gain: Option<f64>,
+    /// N̄.
+    pub nbar: f64,
+    /// The estimator's gain (its form in the structure).
+    pub estimator_gain: Vec<f64>,
+    /// The closed-loop poles of the state feedback (with the integrator's).
+    pub closed_loop_poles: Vec<ComplexValue>,
+    /// The estimator-error poles.
+    pub estimator_poles: Vec<ComplexValue>,
+    /// The Riccati residual of an LQR design.
+    pub riccati_relative_residual: Option<f64>,
+    /// The run on the design model: the predicted figures.
+    pub predicted: SimulationRun,
+    /// The run on the design model from a wrong estimator start: x − x̂ per sample.
+    pub estimator_start_error: Vec<Vec<f64>>,
+    /// The run on the rig, when the lab stage ran.
+    pub lab: Option<StateSpaceLab>,
+    /// The runs on the varied rigs, when the lab stage ran.
+    pub ensemble: Option<Ensemble>,
+    /// The design itself.
+    #[serde(skip)]
+    pub design: Design,
+}
+
+/// A design on the ensemble of varied rigs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Ensemble {
+    /// The variation, a fraction.
+    pub variation_fraction: f64,
+    /// The seeds, 1 … N.
+    pub seeds: Vec<u64>,
+    /// RMS error per seed, counts.
+    pub rms_error_counts: Vec<f64>,
+    /// Saturated fraction per seed.
+    pub saturated_fraction: Vec<f64>,
+    /// The median RMS, counts.
+    pub median_rms_error_counts: f64,
+}
+
+impl Ensemble {
+    /// Whether no rig of the ensemble clips more than [`ENSEMBLE_SATURATION_LIMIT`] of the
+    /// samples.
+    pub fn robust(&self) -> bool {
+        self.saturated_fraction
+            .iter()
+            .all(|&s| s <= ENSEMBLE_SATURATION_LIMIT)
+    }
+}
+
+/// Everything Part II computed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpaceStage {
+    /// The design model.
+    pub realization: Realization,
+    /// The designs, in the order of the module doc.
+    pub designs: Vec<StateSpaceOutcome>,
+    /// Designs that could not be made: name and reason.
+    pub failures: Vec<(String, String)>,
+}
+
+impl StateSpaceStage {
+    /// The best design: the lowest rig RMS (predicted RMS without a rig) among those whose
+    /// command stays within the limit and that are [robust](Ensemble::robust) on the varied
+    /// rigs, else among those within the limit, else among all.
+    pub fn best(&self) -> Option<usize> {
+        let rms = |d: &StateSpaceOutcome| {
+            d.lab
+                .as_ref()
+                .map_or(d.predicted.metrics.rms_error_counts, |l| {
+                    l.metrics.rms_error_counts
+                })
+        };
+        let within = |d: &StateSpaceOutcome| {
+            d.lab
+                .as_ref()
+                .map_or(d.predicted.metrics.saturated_fraction, |l| {
+                    l.metrics.saturated_fraction
+                })
+                == 0.0
+        };
+        let robust = |d: &StateSpaceOutcome| d.ensemble.as_ref().is_none_or(Ensemble::robust);
+        let pick = |keep: &dyn Fn(&StateSpaceOutcome) -> bool| {
+            (0..self.designs.len())
+                .filter(|&i| keep(&self.designs[i]))
+                .min_by(|&a, &b| rms(&self.designs[a]).total_cmp(&rms(&self.designs[b])))
+        };
+        pick(&|d| within(d) && robust(d))
+            .or_else(|| pick(&within))
+            .or_else(|| pick(&|_| true))
+    }
+}
+
+/// What the Part II stage works on.
+#[derive(Debug, Clone)]
+pub struct StateSpaceInputs<'a> {
+    /// The chosen model and its label.
+    pub model: (&'a str, &'a TransferFunction<Discrete>),
+    /// The reference, on the model's time base.
+    pub reference: &'a Trajectory,
+    /// Part I's ζ/ωn target.
+    pub target: PoleTarget,
+    /// The identified Coulomb friction, volts (none without a friction term).
+    pub friction_v: Option<f64>,
+    /// The command limit, volts.
+    pub command_limit_v: f64,
+}
+
+/// [`state_space_stage`] for `servolab run`: the chosen model, the run's reference, target,
+/// limit and initials, and the identified friction.
+///
+/// # Errors
+/// As [`state_space_stage`].
+pub fn design_for_run(
+    config: &super::RunConfig,
+    model: &super::NamedModel,
+    friction_v: Option<f64>,
+    reference: &super::stages::ReferenceStage,
+) -> Result<StateSpaceStage> {
+    let inputs = StateSpaceInputs {
+        model: (&model.label, &model.plant),
+        reference: &reference.trajectory,
+        target: reference.target,
+        friction_v: friction_v.filter(|v| v.is_finite() && *v > 0.0),
+        command_limit_v: config.design.command_limit_v,
+    };
+    state_space_stage(&inputs, &config.initials)
+}
+
+/// A Part II design as a row of `summary.json`.
+pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
+    let mut parameters: Vec<(String, f64)> = d
+        .gain
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| (format!("K{}", i + 1), k))
+        .collect();
+    parameters.extend(d.integral_gain.map(|ki| ("Ki".to_string(), ki)));
+    parameters.push(("Nbar".into(), d.nbar));
+    let p = &d.predicted.metrics;
+    super::SummaryRow {
+        kind: super::DesignKind::StateSpace,
+        method: crate::export::controller_files::DesignMethod::Analytic,
+        submitted: true,
+        parameters,
+        predicted_rms_error_counts: Some(p.rms_error_counts),
+        lab_rms_error_counts: d.lab.as_ref().map(|l| l.metrics.rms_error_counts),
+        predicted_peak_command_v: Some(p.peak_command_v),
+        lab_peak_command_v: d.lab.as_ref().map(|l| l.metrics.peak_command_v),
+        gain_margin_db: None,
+        phase_margin_deg: None,
+        closed_loop_stable: d
+            .closed_loop_poles
+            .iter()
+            .chain(&d.estimator_poles)
+            .all(|z| z.re.hypot(z.im) < 1.0),
+        lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
+        structure: Some(d.structure.clone()),
+    }
+}
+
+/// Realizes the model, designs every Part II controller and runs each on the model.
+///
+/// # Errors
+/// A model that cannot be realized (not strictly proper); a failed simulation. A design that
+/// cannot be made is recorded in [`StateSpaceStage::failures`].
+pub fn state_space_stage(inputs: &StateSpaceInputs<'_>, initials: &str) -> Result<StateSpaceStage> {
+    let realization = realize(inputs.model.0, inputs.model.1)?;
+    let mut designs = Vec::new();
+    let mut failures = Vec::new();
+    for (name, spec, gain) in design_specs(&realization, inputs) {
+        match design(&realization.system, &spec) {
+            Ok(d) => designs.push(outcome(name, d, gain, inputs, initials)?),
+            Err(e) => failures.push((name, e.to_string())),
+        }
+    }
+    Ok(StateSpaceStage {
+        realization,
+        designs,
+        failures,
+    })
+}
+
+/// The chosen model in physical coordinates where it has them (module doc).
+///
+/// # Errors
+/// A model that is not strictly proper or has no dynamics.
+pub fn realize(label: &str, model: &TransferFunction<Discrete>) -> Result<Realization> {
+    let canonical = observer_canonical(model)?;
+    let (system, coordinates) = match position_velocity_mode(&canonical) {
+        Ok(s) if s.order() == 2 => (s, Coordinates::PositionVelocity),
+        Ok(s) => (s, Coordinates::PositionVelocityMode),
+        Err(_) => (canonical, Coordinates::ObserverCanonical),
+    };
+    let poles = eigenvalues(&system.phi)?;
+    let t = system.sample_time_s;
+    let mode = poles
+        .iter()
+        .filter(|z| z.im > 0.0)
+        .max_by(|a, b| a.im.total_cmp(&b.im))
+        .map(|z| {
+            let s = z.ln() / t;
+            (s.norm(), -s.re / s.norm())
+        });
+    Ok(Realization {
+        model_label: label.into(),
+        coordinates,
+        state_names: system.state_names.clone(),
+        phi: matrix_rows(&system.phi),
+        gamma: system.gamma.iter().copied().collect(),
+        h: system.h.iter().copied().collect(),
+        sample_time_s: t,
+        open_loop_poles: poles.into_iter().map(Into::into).collect(),
+        mode: mode.filter(|_| coordinates == Coordinates::PositionVelocityMode),
+        controllability: rank_report(&controllability_matrix(&system.phi, &system.gamma)),
+        observability: rank_report(&observability_matrix(&system.phi, &system.h)),
+        system,
+    })
+}
+
+/// The designs of the module doc: name, specification and how the gain is chosen.
+pub fn design_specs(
+    realization: &Realization,
+    inputs: &StateSpaceInputs<'_>,
+) -> Vec<(String, DesignSpec, GainChoice)> {
+    let wn = inputs.target.natural_frequency_rad_s;
+    let mut poles = vec![PoleSpec::DampingFrequency {
+        zeta: inputs.target.damping_ratio,
+        wn_rad_s: wn,
+    }];
+    if let Some((mode_rad_s, zeta)) = realization.mode {
+        poles.push(PoleSpec::DampingFrequency {
+            zeta: zeta.max(MODE_DAMPING),
+            wn_rad_s: mode_rad_s,
+        });
+    } else {
+        let n = realization.system.order();
+        poles.extend((2..n).map(|_| PoleSpec::SPlane {
+            re: -3.0 * wn,
+            im: 0.0,
+        }));
+    }
+    let estimator = EstimatorSpec {
+        kind: EstimatorKind::Current,
+        source: EstimatorSource::Kalman {
+            noise: KalmanNoise::default(),
+        },
+    };
+    let base = DesignSpec {
+        feedback: FeedbackSpec::Poles(poles.clone()),
+        method: PlacementMethod::OrthogonalHessenberg,
+        estimator,
+        integral: None,
+        feedforward: Feedforward::Nbar,
+        friction_feedforward_v: None,
+    };
+    let tracking = DesignSpec {
+        feedforward: Feedforward::Trajectory,
+        friction_feedforward_v: inputs.friction_v,
+        ..base.clone()
+    };
+    let mut with_integrator = poles.clone();
+    with_integrator.push(PoleSpec::SPlane { re: -wn, im: 0.0 });
+    let placed = |p: &[PoleSpec]| GainChoice::PolePlacement { poles: p.to_vec() };
+    let mut specs = vec![
+        ("placed, N̄".to_string(), base, placed(&poles)),
+        (
+            "placed, feed-forward".into(),
+            tracking.clone(),
+            placed(&poles),
+        ),
+        (
+            "placed, integral".into(),
+            DesignSpec {
+                feedback: FeedbackSpec::Poles(with_integrator.clone()),
+                integral: Some(AntiWindup::ConditionalIntegration),
+                ..tracking.clone()
+            },
+            placed(&with_integrator),
+        ),
+    ];
+    if let Some(lqr) = lqr_spec(realization, inputs, &tracking) {
+        specs.push(lqr);
+    }
+    specs
+}
+
+/// The LQR design by Bryson's rule, for physical coordinates only.
+fn lqr_spec(
+    realization: &Realization,
+    inputs: &StateSpaceInputs<'_>,
+    tracking: &DesignSpec,
+) -> Option<(String, DesignSpec, GainChoice)> {
+    let velocity = inputs.reference.peak_velocity_counts_per_s();
+    let state_max = match (realization.coordinates, realization.mode) {
+        (Coordinates::PositionVelocity, _) => vec![BRYSON_POSITION_COUNTS, velocity],
+        (Coordinates::PositionVelocityMode, Some((mode_rad_s, _))) => vec![
+            BRYSON_POSITION_COUNTS,
+            velocity,
+            BRYSON_MODE_COUNTS,
+            BRYSON_MODE_COUNTS * mode_rad_s,
+        ],
+        _ => return None,
+    };
+    let (q, r) = bryson_weights(&state_max, inputs.command_limit_v).ok()?;
+    let spec = DesignSpec {
+        feedback: FeedbackSpec::Lqr {
+            state_weights: q.diagonal().iter().copied().collect(),
+            command_weight: r,
+        },
+        ..tracking.clone()
+    };
+    let choice = GainChoice::Lqr {
+        state_max,
+        command_max_v: inputs.command_limit_v,
+    };
+    Some(("LQR".into(), spec, choice))
+}
+
+fn structure_of(d: &Design, gain: GainChoice) -> StateSpaceStructure {
+    StateSpaceStructure {
+        gain,
+        estimator: d.estimator.as_ref().map_or(EstimatorKind::None, |e| e.kind),
+        estimator_gain_form: d.estimator.as_ref().map(|e| e.form),
+        estimator_source: match d.estimator.as_ref().map(|e| e.kalman.is_some()) {
+            Some(true) => "steady-state Kalman filter (0.15 V input disturbance, 1/12 count² \
+                           measurement noise)"
+                .into(),
+            Some(false) => "placed estimator poles".into(),
+            None => "no estimator".into(),
+        },
+        integral: d.integral.map(|(_, aw)| aw),
+        feedforward: d.feedforward,
+        friction_feedforward_v: d.friction_feedforward_v,
+        description: mfile::structure_text(d),
+    }
+}
+
+fn outcome(
+    name: String,
+    d: Design,
+    gain: GainChoice,
+    inputs: &StateSpaceInputs<'_>,
+    initials: &str,
+) -> Result<StateSpaceOutcome> {
+    let controller = StateSpaceController::new(&d, inputs.reference)?;
+    let options = SimulationOptions {
+        command_limit_v: inputs.command_limit_v,
+        initial_state: None,
+    };
+    let reference = &inputs.reference.position_counts;
+    let predicted = simulate(&d.plant, &controller, reference, &options)?;
+    let mut start = vec![0.0; d.plant.order()];
+    start[0] = ESTIMATOR_START_ERROR_COUNTS;
+    let off = controller.clone().with_initial_estimate(&start)?;
+    let estimator_start_error = simulate(&d.plant, &off, reference, &options)?
+        .estimator_error
+        .unwrap_or_default();
+    let estimator = d.estimator.as_ref();
+    Ok(StateSpaceOutcome {
+        name,
+        file_name: mfile::file_name(initials, &d)?,
+        structure: structure_of(&d, gain),
+        gain: d.gain.iter().copied().collect(),
+        integral_gain: d.integral.map(|(ki, _)| ki),
+        nbar: d.nbar,
+        estimator_gain: estimator.map_or(Vec::new(), |e| e.gain.iter().copied().collect()),
+        closed_loop_poles: d.closed_loop_poles.clone(),
+        estimator_poles: estimator.map_or(Vec::new(), |e| e.poles.clone()),
+        riccati_relative_residual: d.riccati_relative_residual,
+        predicted,
+        estimator_start_error,
+        lab: None,
+        ensemble: None,
+        design: d,
+    })
+}
+
+/// A state-space controller that records its estimate's output H x̂(k) at every sample.
+struct Recording<'a> {
+    controller: &'a StateSpaceController,
+    output_estimates: RefCell<Vec<f64>>,
+}
+
+impl LoopController<f64> for Recording<'_> {
+    type State = ControllerState;
+    fn start(&self) -> ControllerState {
+        self.output_estimates.borrow_mut().clear();
+        self.controller.start()
+    }
+    fn command(&self, s: &mut ControllerState, k: usize, r: f64, y: f64, applied: f64) -> f64 {
+        let v = self.controller.command(s, k, r, y, applied);
+        let h = &self.controller.design().plant.h;
+        self.output_estimates.borrow_mut().push(h.dot(&s.estimate));
+        v
+    }
+}
+
+/// Runs a state-space design on `rig` over `reference` (the design must have an estimator: the
+/// rig's state is not the controller's to read).
+///
+/// # Errors
+/// A design without an estimator; a design at another sample time than the rig's; a failed rig
+/// run.
+pub fn evaluate_state_space_on_rig(
+    rig: &RigParameters,
+    design: &Design,
+    reference: &Trajectory,
+    options: &EvaluationOptions,
+) -> Result<StateSpaceLab> {
+    if design.estimator.is_none() {
+        return Err(Error::StateSpaceDesign {
+            reason: "a design without an estimator needs the plant's state, which a rig does not \
+                     give; add an estimator"
+                .into(),
+        });
+    }
+    let controller = StateSpaceController::new(design, reference)?;
+    let recording = Recording {
+        controller: &controller,
+        output_estimates: RefCell::new(Vec::new()),
+    };
+    let time_base = Discrete::new(design.plant.sample_time_s)?;
+    let (metrics, travel, samples) = evaluate_controller_on_rig(
+        rig,
+        &recording,
+        time_base,
+        &reference.position_counts,
+        options,
+    )?;
+    let estimates = recording.output_estimates.into_inner();
+    let output_estimate_error_counts = samples
+        .output_counts
+        .iter()
+        .zip(&estimates)
+        .map(|(y, yhat)| y - yhat)
+        .collect();
+    Ok(StateSpaceLab {
+        metrics,
+        travel,
+        samples,
+        output_estimate_error_counts,
+    })
+}
+
+/// The rig evaluation's options from the configuration (as Part I's lab stage).
+pub fn evaluation_options(config: &super::RunConfig) -> EvaluationOptions {
+    EvaluationOptions {
+        command_limit_v: config.design.command_limit_v,
+        travel_limit_counts: config.lab.travel_limit_counts,
+    }
+}
+
+/// Every design on `rig` and on the rigs varied from it (the ensemble).
+///
+/// # Errors
+/// A failed rig run; a rig that cannot be varied.
+pub fn state_space_lab_stage(
+    stage: &mut StateSpaceStage,
+    rig: &RigParameters,
+    reference: &Trajectory,
+    options: &EvaluationOptions,
+) -> Result<()> {
+    let seeds: Vec<u64> = (1..=ENSEMBLE_SEEDS).collect();
+    let varied: Vec<RigParameters> = seeds
+        .iter()
+        .map(|&seed| rig.vary(ENSEMBLE_VARIATION, seed))
+        .collect::<Result<_>>()?;
+    for d in &mut stage.designs {
+        d.lab = Some(evaluate_state_space_on_rig(
+            rig, &d.design, reference, options,
+        )?);
+        let mut rms = Vec::with_capacity(seeds.len());
+        let mut saturated = Vec::with_capacity(seeds.len());
+        for v in &varied {
+            let run = evaluate_state_space_on_rig(v, &d.design, reference, options)?;
+            rms.push(run.metrics.rms_error_counts);
+            saturated.push(run.metrics.saturated_fraction);
+        }
+        d.ensemble = Some(Ensemble {
+            variation_fraction: ENSEMBLE_VARIATION,
+            median_rms_error_counts: median(&rms),
+            seeds: seeds.clone(),
+            rms_error_counts: rms,
+            saturated_fraction: saturated,
+        });
+    }
+    Ok(())
+}
+
+/// The median of a non-empty list (the mean of the middle two for an even count).
+fn median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_lists() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+    }
+}
