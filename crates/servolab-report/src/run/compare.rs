@@ -21,7 +21,9 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
         .map(|row| {
             vec![
                 format!("{}{}", row.kind, if row.submitted { " *" } else { "" }),
-                method_name(row.method).into(),
+                row.structure
+                    .as_ref()
+                    .map_or(method_name(row.method).into(), |s| s.method_name().into()),
                 row.parameters
                     .iter()
                     .map(|(n, v)| format!("{n} = {}", format::number(*v, 5)))

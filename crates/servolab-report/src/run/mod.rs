@@ -7,8 +7,9 @@
 //! (`summary`: the chosen model in words, the submitted controllers and their missed
 //! specifications, the files to hand in, what to try next), the table of contents, the
 //! identification (`identification`: data, order selection, validation, the chosen model),
-//! the reference and the loop (`trajectory`), one collapsible part per design (`design`), and
-//! every design compared with the RMS-against-peak trade-off (`compare`).
+//! the reference and the loop (`trajectory`), one collapsible part per design (`design`), the
+//! Part II state-space designs (`state_space`), and every design compared with the
+//! RMS-against-peak trade-off (`compare`).
 //!
 //! Every figure is numbered in its caption and also written as `figures/NN-name.svg` with its data
 //! as `figures/NN-name.csv`, so it can be put in a written report.
@@ -16,6 +17,7 @@
 mod compare;
 mod design;
 mod identification;
+mod state_space;
 mod summary;
 mod trajectory;
 
@@ -67,6 +69,7 @@ pub fn render_run(r: &RunResult) -> Result<RunReport> {
     doc.sections.push(identification::model_section(r));
     doc.sections.push(trajectory::section(r, &mut figures)?);
     doc.sections.push(design::section(r, &mut figures)?);
+    doc.sections.push(state_space::section(r, &mut figures)?);
     doc.sections.push(compare::section(r, &mut figures)?);
     Ok(RunReport {
         html: doc.render(),

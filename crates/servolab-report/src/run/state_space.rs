@@ -1,0 +1,502 @@
+//! Part II: the state-space designs — the realization, the design choices, each design's gains
+//! and estimator, the z-plane poles, tracking, command and estimator-error figures, predicted
+//! against rig, and what state feedback and feed-forward buy over Part I, from the numbers.
+
+use servolab::pipeline::RunResult;
+use servolab::pipeline::state_space::{
+    Coordinates, ENSEMBLE_SATURATION_LIMIT, ENSEMBLE_SEEDS, ENSEMBLE_VARIATION, GainChoice,
+    StateSpaceOutcome, StateSpaceStage,
+};
+use servolab::statespace::ComplexValue;
+use servolab::statespace::estimator::GainForm;
+
+use super::{Figures, lab_label};
+use crate::error::Result;
+use crate::format;
+use crate::html::{Block, Section, Table};
+use crate::plot::{Axis, Marker, Orientation, Plot, Series, Style};
+
+/// The Part II section.
+pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
+    let ss = &r.state_space;
+    let mut blocks = realization_blocks(ss);
+    blocks.push(Block::Paragraph(choices_text(r, ss)));
+    blocks.push(Block::Table(design_table(r, ss)));
+    for (name, reason) in &ss.failures {
+        blocks.push(Block::Paragraph(format!("No {name} design: {reason}")));
+    }
+    if !ss.designs.is_empty() {
+        blocks.push(Block::Paragraph(discussion(r, ss)));
+        blocks.extend(figure_blocks(r, ss, figures)?);
+    }
+    Ok(Section::new(
+        "state-space",
+        "Part II: state-space designs",
+        blocks,
+    ))
+}
+
+fn complex_text(z: &ComplexValue) -> String {
+    if z.im == 0.0 {
+        format::number(z.re, 5)
+    } else {
+        format!(
+            "{} {} {}j",
+            format::number(z.re, 5),
+            if z.im < 0.0 { "−" } else { "+" },
+            format::number(z.im.abs(), 5)
+        )
+    }
+}
+
+fn list(values: &[f64]) -> String {
+    let items: Vec<String> = values.iter().map(|v| format::number(*v, 5)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn realization_blocks(ss: &StateSpaceStage) -> Vec<Block> {
+    let z = &ss.realization;
+    let coordinates = match z.coordinates {
+        Coordinates::PositionVelocity => {
+            "physical coordinates, a steady ramp being the state [r, ṙ]"
+        }
+        Coordinates::PositionVelocityMode => {
+            "physical coordinates: a steady ramp is the state [r, ṙ, 0, 0], the last two states span the beam mode's invariant subspace (q₁ its part of the measurement, q₂ its rate)"
+        }
+        Coordinates::ObserverCanonical => {
+            "observer canonical form (the model has no position/velocity/mode coordinates here)"
+        }
+    };
+    let poles: Vec<String> = z.open_loop_poles.iter().map(complex_text).collect();
+    let mode = z.mode.map_or(String::new(), |(w, zeta)| {
+        format!(
+            " The beam mode in Φ: ωr = {} rad/s ({} Hz), ζ = {}.",
+            format::number(w, 4),
+            format::number(w / std::f64::consts::TAU, 3),
+            format::number(zeta, 2)
+        )
+    });
+    let text = format!(
+        "Design model: {} realized in {coordinates}. States: {}. Open-loop poles: {}.{mode} Controllability matrix rank {} of {} (condition {}), observability rank {} (condition {}).",
+        z.model_label,
+        z.state_names.join(", "),
+        poles.join(", "),
+        z.controllability.rank,
+        z.state_names.len(),
+        format::optional(z.controllability.condition_number, 3),
+        z.observability.rank,
+        format::optional(z.observability.condition_number, 3),
+    );
+    let rows: Vec<String> = z.phi.iter().map(|row| list(row)).collect();
+    let matrices = format!(
+        "T   = {} s\nPhi = [{}]\nGam = {}\nH   = {}",
+        z.sample_time_s,
+        rows.join(";\n       "),
+        list(&z.gamma),
+        list(&z.h)
+    );
+    vec![Block::Paragraph(text), Block::Preformatted(matrices)]
+}
+
+fn choices_text(r: &RunResult, ss: &StateSpaceStage) -> String {
+    let t = &r.target;
+    let mode = ss.realization.mode.map_or(String::new(), |(w, _)| {
+        format!(
+            ", the beam-mode pair at its identified ωr = {} rad/s with ζ raised to {}",
+            format::number(w, 4),
+            servolab::pipeline::state_space::MODE_DAMPING
+        )
+    });
+    let friction = match ss
+        .designs
+        .iter()
+        .find_map(|d| d.structure.friction_feedforward_v)
+    {
+        Some(f) => format!(
+            "friction feed-forward F·sign(ṙ) at the identified Coulomb level F = {} V",
+            format::number(f, 3)
+        ),
+        None => "no friction feed-forward (the model has no friction term)".into(),
+    };
+    let lqr = ss.designs.iter().find_map(|d| match &d.structure.gain {
+        GainChoice::Lqr {
+            state_max,
+            command_max_v,
+        } => Some(format!(
+            " LQR: Bryson's rule, Q = diag(1/xᵢ,max²) with xmax = {} and R = 1/{}² (u_max = the limit in V).",
+            list(state_max),
+            format::number(*command_max_v, 3)
+        )),
+        GainChoice::PolePlacement { .. } => None,
+    });
+    format!(
+        "Pole placement uses Part I's target: the dominant pair at ζ = {}, ωn = {} rad/s (z = e^(sT)){mode}; integral action adds a real pole at s = −ωn with conditional integration as anti-windup. The reference enters as N̄ r (the counterpart of Part I's error-driven loop) or as trajectory feed-forward u = u_ff − K(x̂ − x_r), x_r = Nx r + Nv ṙ, with {friction}.{} Every design uses the current estimator with the steady-state Kalman gain (0.15 V input disturbance through Γ, 1/12 count² quantization noise), fed the applied command; its gain L is the current-form Lc, MATLAB dlqe's M (python-control's L is Φ·M).",
+        format::number(t.damping_ratio, 3),
+        format::number(t.natural_frequency_rad_s, 4),
+        lqr.unwrap_or_default()
+    )
+}
+
+fn poles_text(poles: &[ComplexValue]) -> String {
+    poles
+        .iter()
+        .filter(|z| z.im >= 0.0)
+        .map(complex_text)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn design_table(r: &RunResult, ss: &StateSpaceStage) -> Table {
+    let lab = lab_label(r);
+    let opt = format::optional;
+    let rows = ss
+        .designs
+        .iter()
+        .map(|d| {
+            let form = match d.structure.estimator_gain_form {
+                Some(GainForm::Current) => "Lc",
+                Some(GainForm::Prediction) => "Lp",
+                Some(GainForm::Reduced) => "Lr",
+                None => "L",
+            };
+            let lab_metrics = d.lab.as_ref().map(|l| l.metrics);
+            vec![
+                d.name.clone(),
+                d.file_name.clone(),
+                format!(
+                    "K = {}{}, N̄ = {}",
+                    list(&d.gain),
+                    d.integral_gain.map_or(String::new(), |ki| format!(
+                        ", Ki = {}",
+                        format::number(ki, 5)
+                    )),
+                    format::number(d.nbar, 5)
+                ),
+                format!("{form} = {}", list(&d.estimator_gain)),
+                poles_text(&d.closed_loop_poles),
+                poles_text(&d.estimator_poles),
+                format::number(d.predicted.metrics.rms_error_counts, 4),
+                opt(lab_metrics.map(|m| m.rms_error_counts), 4),
+                opt(lab_metrics.map(|m| m.peak_command_v), 3),
+                opt(lab_metrics.map(|m| 100.0 * m.saturated_fraction), 3),
+                d.ensemble.as_ref().map_or("—".into(), |e| {
+                    let worst = e.saturated_fraction.iter().copied().fold(0.0, f64::max);
+                    format!(
+                        "median {} counts, worst clipping {} %",
+                        format::number(e.median_rms_error_counts, 4),
+                        format::number(100.0 * worst, 3)
+                    )
+                }),
+            ]
+        })
+        .collect();
+    Table {
+        header: [
+            "design",
+            "file",
+            "gains",
+            "estimator gain",
+            "closed-loop poles (z, upper half)",
+            "estimator poles (z, upper half)",
+            "predicted RMS (counts)",
+            &format!("{lab} RMS (counts)"),
+            &format!("{lab} peak |v| (V)"),
+            &format!("{lab} saturated (%)"),
+            &format!(
+                "varied rigs (±{} %, seeds 1–{})",
+                format::number(100.0 * ENSEMBLE_VARIATION, 3),
+                ENSEMBLE_SEEDS
+            ),
+        ]
+        .iter()
+        .map(|h| h.to_string())
+        .collect(),
+        rows,
+        caption: format!(
+            "Part II designs; every one is written as controllers/<file> (the comment line names its structure). The best design is the lowest rig RMS among those that stay within the limit and clip at most {} % of the samples on every varied rig.",
+            format::number(100.0 * ENSEMBLE_SATURATION_LIMIT, 3)
+        ),
+    }
+}
+
+/// The best Part I design on the rig (or predicted without a rig): its form and RMS.
+fn best_part_one(r: &RunResult) -> Option<(String, f64)> {
+    r.designs
+        .iter()
+        .filter_map(|d| {
+            let rms = match &d.lab {
+                Some(l) => Some(l.metrics.rms_error_counts),
+                None => d.predicted.rms_error_counts,
+            }?;
+            Some((
+                format!("{} ({})", d.kind, super::method_name(d.method)),
+                rms,
+            ))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+fn figure_of(d: &StateSpaceOutcome) -> f64 {
+    d.lab
+        .as_ref()
+        .map_or(d.predicted.metrics.rms_error_counts, |l| {
+            l.metrics.rms_error_counts
+        })
+}
+
+fn discussion(r: &RunResult, ss: &StateSpaceStage) -> String {
+    let which = if r.lab_rig.is_some() {
+        lab_label(r)
+    } else {
+        "predicted"
+    };
+    let mut text = String::new();
+    let by_name = |name: &str| ss.designs.iter().find(|d| d.name == name);
+    if let (Some(nbar), Some(ff)) = (by_name("placed, N̄"), by_name("placed, feed-forward")) {
+        text.push_str(&format!(
+            "At the same poles, state feedback with N̄ gives {} counts RMS ({which}); the trajectory feed-forward brings it to {} counts: the loop no longer waits for an error to move, so the poles only have to correct what the model does not predict. ",
+            format::number(figure_of(nbar), 4),
+            format::number(figure_of(ff), 4),
+        ));
+    }
+    if let Some((form, rms)) = best_part_one(r) {
+        text.push_str(&format!(
+            "Part I's best design, {form}, gives {} counts. ",
+            format::number(rms, 4)
+        ));
+    }
+    if let Some(best) = ss.best().map(|i| &ss.designs[i]) {
+        let peak = best
+            .lab
+            .as_ref()
+            .map_or(best.predicted.metrics.peak_command_v, |l| {
+                l.metrics.peak_command_v
+            });
+        text.push_str(&format!(
+            "The best Part II design is {} ({}): {} counts RMS ({which}, predicted {}) with a peak command of {} V.",
+            best.name,
+            best.file_name,
+            format::number(figure_of(best), 4),
+            format::number(best.predicted.metrics.rms_error_counts, 4),
+            format::number(peak, 3)
+        ));
+    }
+    if let Some(e) = ss.best().and_then(|i| ss.designs[i].ensemble.as_ref()) {
+        let worst = e.rms_error_counts.iter().copied().fold(0.0, f64::max);
+        let saturated = e.saturated_fraction.iter().copied().fold(0.0, f64::max);
+        text.push_str(&format!(
+            " On {} rigs varied by up to ±{} % (seeds {}–{}) it gives a median of {} counts (worst {}), saturating at most {} % of the samples.",
+            e.seeds.len(),
+            format::number(100.0 * e.variation_fraction, 3),
+            e.seeds.first().copied().unwrap_or(0),
+            e.seeds.last().copied().unwrap_or(0),
+            format::number(e.median_rms_error_counts, 4),
+            format::number(worst, 4),
+            format::number(100.0 * saturated, 3)
+        ));
+    }
+    text
+}
+
+fn z_plane(d: &StateSpaceOutcome) -> Plot {
+    let (x, y) = super::identification::z_axes();
+    let re = |v: &[ComplexValue]| v.iter().map(|z| z.re).collect::<Vec<_>>();
+    let im = |v: &[ComplexValue]| v.iter().map(|z| z.im).collect::<Vec<_>>();
+    Plot::new(x, y)
+        .titled(&d.name)
+        .square(300)
+        .with_series(super::identification::unit_circle())
+        .with_series(
+            Series::line(
+                "closed-loop poles",
+                re(&d.closed_loop_poles),
+                im(&d.closed_loop_poles),
+            )
+            .styled(Style::Points(Marker::Cross))
+            .colored(0),
+        )
+        .with_series(
+            Series::line(
+                "estimator poles",
+                re(&d.estimator_poles),
+                im(&d.estimator_poles),
+            )
+            .styled(Style::Points(Marker::Circle))
+            .colored(1),
+        )
+}
+
+/// One panel with a series per design, from `pick` (time, values) of each design.
+fn per_design(
+    ss: &StateSpaceStage,
+    title: &str,
+    y_label: &str,
+    style: Style,
+    pick: impl Fn(&StateSpaceOutcome) -> Option<(Vec<f64>, Vec<f64>)>,
+) -> Plot {
+    let mut plot = Plot::new(Axis::linear("t (s)"), Axis::linear(y_label))
+        .titled(title)
+        .sized(470, 260);
+    for (i, d) in ss.designs.iter().enumerate() {
+        if let Some((t, v)) = pick(d) {
+            plot = plot.with_series(Series::line(&d.name, t, v).styled(style).colored(i));
+        }
+    }
+    plot
+}
+
+fn figure_blocks(r: &RunResult, ss: &StateSpaceStage, figures: &mut Figures) -> Result<Vec<Block>> {
+    let lab = lab_label(r);
+    let on_rig = r.lab_rig.is_some();
+    let signals = |d: &StateSpaceOutcome| match &d.lab {
+        Some(l) => l.samples.clone(),
+        None => d.predicted.samples.clone(),
+    };
+    let source = if on_rig { lab } else { "predicted" };
+    let poles: Vec<Plot> = ss.designs.iter().map(z_plane).collect();
+    let tracking = per_design(
+        ss,
+        &format!("tracking error ({source})"),
+        "e (counts)",
+        Style::Line,
+        |d| {
+            let s = signals(d);
+            Some((s.time_s, s.error_counts))
+        },
+    );
+    let limit = r.config.design.command_limit_v;
+    let command = per_design(
+        ss,
+        &format!("command ({source})"),
+        "u (V)",
+        Style::Steps,
+        |d| {
+            let s = signals(d);
+            Some((s.time_s, s.command_v))
+        },
+    )
+    .with_guide(
+        Orientation::Horizontal,
+        limit,
+        &format!("+{} V", format::number(limit, 3)),
+    )
+    .with_guide(
+        Orientation::Horizontal,
+        -limit,
+        &format!("−{} V", format::number(limit, 3)),
+    );
+    let t = r.trajectory.time_s.clone();
+    let start = per_design(
+        ss,
+        "position estimate error from a wrong start (model)",
+        "x₁ − x̂₁ (counts)",
+        Style::Line,
+        |d| {
+            let e: Vec<f64> = d.estimator_start_error.iter().map(|row| row[0]).collect();
+            (!e.is_empty()).then(|| (t[..e.len()].to_vec(), e))
+        },
+    );
+    let mut blocks = vec![
+        figures.plot(
+            "state-space poles",
+            3,
+            &poles,
+            "Part II: the closed-loop poles of the state feedback (×, the integrator's included) and the estimator-error poles (○) of each design on the z-plane.",
+        )?,
+        figures.plot(
+            "state-space tracking and command",
+            2,
+            &[tracking, command],
+            &format!("Part II: the tracking error and the applied command of each design ({source}), with the ±{} V limit.", format::number(limit, 3)),
+        )?,
+    ];
+    let mut estimator = vec![start];
+    if on_rig {
+        estimator.push(per_design(
+            ss,
+            &format!("output estimate error ({lab})"),
+            "y − Hx̂ (counts)",
+            Style::Line,
+            |d| {
+                d.lab.as_ref().map(|l| {
+                    (
+                        l.samples.time_s.clone(),
+                        l.output_estimate_error_counts.clone(),
+                    )
+                })
+            },
+        ));
+    }
+    blocks.push(figures.plot(
+        "state-space estimator error",
+        2,
+        &estimator,
+        &format!(
+            "Part II: the estimator's position error on the design model when x̂(0) is {} counts off (it decays at the estimator poles while the loop tracks){}.",
+            format::number(servolab::pipeline::state_space::ESTIMATOR_START_ERROR_COUNTS, 3),
+            if on_rig { format!(", and what the estimate misses of the measurement on the {lab}") } else { String::new() }
+        ),
+    )?);
+    if on_rig {
+        blocks.push(figures.plot(
+            "state-space predicted against rig",
+            1,
+            &[predicted_against_rig(r, ss)],
+            &format!("Predicted against {lab} RMS of every Part I design (○) and Part II design (×); on the dashed line the prediction is exact."),
+        )?);
+    }
+    Ok(blocks)
+}
+
+fn predicted_against_rig(r: &RunResult, ss: &StateSpaceStage) -> Plot {
+    let lab = lab_label(r);
+    let part_one: Vec<(f64, f64)> = r
+        .designs
+        .iter()
+        .filter_map(|d| {
+            Some((
+                d.predicted.rms_error_counts?,
+                d.lab.as_ref()?.metrics.rms_error_counts,
+            ))
+        })
+        .collect();
+    let part_two: Vec<(f64, f64)> = ss
+        .designs
+        .iter()
+        .filter_map(|d| {
+            Some((
+                d.predicted.metrics.rms_error_counts,
+                d.lab.as_ref()?.metrics.rms_error_counts,
+            ))
+        })
+        .collect();
+    let top = part_one
+        .iter()
+        .chain(&part_two)
+        .map(|p| p.0.max(p.1))
+        .fold(1.0, f64::max);
+    let split = |v: &[(f64, f64)]| v.iter().copied().unzip::<f64, f64, Vec<f64>, Vec<f64>>();
+    let (x1, y1) = split(&part_one);
+    let (x2, y2) = split(&part_two);
+    Plot::new(
+        Axis::log("predicted RMS (counts)").with_range(1.0, 2.0 * top),
+        Axis::log(&format!("{lab} RMS (counts)")).with_range(1.0, 2.0 * top),
+    )
+    .titled("predicted against measured")
+    .square(360)
+    .with_series(
+        Series::line("equal", vec![1.0, 2.0 * top], vec![1.0, 2.0 * top])
+            .styled(Style::Dashed)
+            .colored(7),
+    )
+    .with_series(
+        Series::line("Part I", x1, y1)
+            .styled(Style::Points(Marker::Circle))
+            .colored(0),
+    )
+    .with_series(
+        Series::line("Part II", x2, y2)
+            .styled(Style::Points(Marker::Cross))
+            .colored(1),
+    )
+}
