@@ -38,7 +38,7 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Part II: a state-space design (pole placement or LQR, prediction / current / reduced
     /// estimator from poles or a Kalman filter, integral action, N̄ or trajectory feed-forward),
-    /// its RMS on the reference, and with -o the lab file <initials>ss[i][t].m.
+    /// its RMS on the reference, and with -o the lab file <initials>ss[q][i][t].m.
     Statespace(crate::commands::statespace::StatespaceArgs),
     /// Design a controller of one form: by pole placement for a damping ratio and natural
     /// frequency (default: ζ = 0.7 and the reference's suggested ωn), or tuned automatically

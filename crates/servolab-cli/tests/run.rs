@@ -60,6 +60,9 @@ fn expected_files() -> Vec<PathBuf> {
     for kind in ["lead", "pd", "pid", "pidlead"] {
         v.push(PathBuf::from(format!("designs/{kind}-tuned.json")));
     }
+    for name in ["ss", "sst", "ssit", "ssqt"] {
+        v.push(PathBuf::from(format!("controllers/sl{name}.m")));
+    }
     v.sort();
     v
 }

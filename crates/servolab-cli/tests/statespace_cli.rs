@@ -126,3 +126,93 @@ fn statespace_bad_input_exits_2_with_a_message() {
         );
     }
 }
+
+/// `lab evaluate` and `grade` read a Part II file: the rig RMS they print is the library's rig
+/// run of the file's design (read back through the library, run through its public API), and
+/// a Part II file whose sample time is not the rig's is refused naming both.
+#[test]
+fn lab_evaluate_and_grade_read_part_two_files() {
+    use servolab::lab::evaluate::EvaluationOptions;
+    use servolab::lab::rig::RigParameters;
+    use servolab::pipeline::state_space::evaluate_state_space_on_rig;
+    let dir = tempfile::tempdir().unwrap();
+    let out = servolab()
+        .args([
+            "statespace",
+            "--poles",
+            "zeta=0.7,wn=10",
+            "--estimator",
+            "current",
+        ])
+        .args(["--kalman", "--friction-v", "0.15", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let path = dir.path().join("slsst.m");
+    let back = mfile::read(&path).unwrap();
+    let reference =
+        build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base()).unwrap();
+    let expected = evaluate_state_space_on_rig(
+        &RigParameters::default(),
+        &back.design,
+        &reference,
+        &EvaluationOptions::default(),
+    )
+    .unwrap()
+    .metrics
+    .rms_error_counts;
+    let lab = servolab()
+        .args(["lab", "evaluate", "--json"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        lab.status.success(),
+        "{}",
+        String::from_utf8_lossy(&lab.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&lab.stdout).unwrap();
+    assert_eq!(v["rms_error_counts"].as_f64().unwrap(), expected);
+    assert!(
+        v["structure"]
+            .as_str()
+            .unwrap()
+            .contains("current estimator")
+    );
+    let graded = servolab()
+        .args(["grade", "--json"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        graded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&graded.stderr)
+    );
+    let g: serde_json::Value = serde_json::from_slice(&graded.stdout).unwrap();
+    let row = &g["grades"][0];
+    assert_eq!(row["kind"], "ss");
+    assert_eq!(row["measured_rms_error_counts"].as_f64().unwrap(), expected);
+    // The same design at T = 0.02 s on the 0.04 s rig: refused, both times named.
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("T = 0.04;", "T = 0.02;");
+    let other = dir.path().join("fast.m");
+    std::fs::write(&other, text).unwrap();
+    let refused = servolab()
+        .args(["lab", "evaluate"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        message.contains("0.02 s") && message.contains("0.04 s"),
+        "{message}"
+    );
+}

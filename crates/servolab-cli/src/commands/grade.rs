@@ -1,7 +1,7 @@
 //! `servolab grade DIR`: every controller file of a folder on the virtual rig, for an instructor.
 //!
-//! Each `*.m` file is read with the brief's format ([`MFile`]) and run on the rig over the
-//! reference trajectory. The verdict, in this order of precedence:
+//! Each `*.m` file is read with the brief's format ([`MFile`]), or as a Part II state-space file
+//! (one that assigns `Phi`, type `ss`), and run on the rig over the reference trajectory. The verdict, in this order of precedence:
 //!
 //! - `unreadable: …` — the file does not parse (the reason is given; grading goes on);
 //! - `diverged` — the loop on the rig left every sensible bound;
@@ -31,6 +31,8 @@ use crate::args::GradeArgs;
 #[derive(Debug, Serialize)]
 struct Grade {
     file: String,
+    /// The form (`lead`, …) or `ss` for a Part II state-space file.
+    kind: String,
     controller: Option<Controller>,
     predicted_rms_error_counts: Option<f64>,
     measured_rms_error_counts: Option<f64>,
@@ -107,20 +109,18 @@ fn grade(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    match super::statespace::read_state_space_file(path) {
+        Ok(Some(file)) => {
+            return Ok(grade_state_space(
+                path, name, &file, rig, options, tolerance,
+            ));
+        }
+        Ok(None) => {}
+        Err(e) => return Ok(unreadable(name, &e)),
+    }
     let file = match MFile::read(path) {
         Ok(file) => file,
-        Err(e) => {
-            return Ok(Grade {
-                file: name,
-                controller: None,
-                predicted_rms_error_counts: None,
-                measured_rms_error_counts: None,
-                peak_command_v: None,
-                saturated_fraction: None,
-                hit_bumpers: None,
-                verdict: format!("unreadable: {e}"),
-            });
-        }
+        Err(e) => return Ok(unreadable(name, &e)),
     };
     let rig_time_base = servolab::lti::Discrete::new(rig.timing.sample_time_s)?;
     let sampled = match super::simulate::controller_from_file(path, rig_time_base, "the rig") {
@@ -128,6 +128,7 @@ fn grade(
         Err(e) => {
             return Ok(Grade {
                 file: name,
+                kind: file.controller.kind().to_string(),
                 controller: Some(file.controller),
                 predicted_rms_error_counts: file.predicted_rms_error_counts,
                 measured_rms_error_counts: None,
@@ -142,21 +143,16 @@ fn grade(
         .with_context(|| format!("cannot evaluate {name} on the rig"))?;
     let m = lab.metrics;
     let diverged = !(m.rms_error_counts.is_finite() && m.peak_command_v.is_finite());
-    let verdict = if diverged {
-        "diverged".to_string()
-    } else if lab.travel.exceeded {
-        "hit the bumpers".into()
-    } else if m.saturated_fraction > 0.0 {
-        "saturates".into()
-    } else {
-        match file.predicted_rms_error_counts {
-            None => "no prediction".into(),
-            Some(p) if m.rms_error_counts > (1.0 + tolerance) * p => "worse than predicted".into(),
-            Some(_) => "ok".into(),
-        }
-    };
+    let verdict = verdict(
+        diverged,
+        lab.travel.exceeded,
+        &m,
+        file.predicted_rms_error_counts,
+        tolerance,
+    );
     Ok(Grade {
         file: name,
+        kind: file.controller.kind().to_string(),
         controller: Some(file.controller),
         predicted_rms_error_counts: file.predicted_rms_error_counts,
         measured_rms_error_counts: (!diverged).then_some(m.rms_error_counts),
@@ -165,6 +161,79 @@ fn grade(
         hit_bumpers: Some(lab.travel.exceeded),
         verdict,
     })
+}
+
+/// The verdict of the module doc, for a file that was read and run.
+fn verdict(
+    diverged: bool,
+    hit_bumpers: bool,
+    m: &servolab::simulate::LoopMetrics,
+    predicted: Option<f64>,
+    tolerance: f64,
+) -> String {
+    if diverged {
+        "diverged".to_string()
+    } else if hit_bumpers {
+        "hit the bumpers".into()
+    } else if m.saturated_fraction > 0.0 {
+        "saturates".into()
+    } else {
+        match predicted {
+            None => "no prediction".into(),
+            Some(p) if m.rms_error_counts > (1.0 + tolerance) * p => "worse than predicted".into(),
+            Some(_) => "ok".into(),
+        }
+    }
+}
+
+/// A graded Part II file (`<initials>ss….m`): its type is `ss`.
+fn grade_state_space(
+    path: &Path,
+    name: String,
+    file: &servolab::statespace::mfile::ReadBack,
+    rig: &RigParameters,
+    options: &EvaluationOptions,
+    tolerance: f64,
+) -> Grade {
+    let predicted = file.predicted_rms_error_counts;
+    let lab = match super::statespace::evaluate_state_space_file(path, &file.design, rig, options) {
+        Ok(lab) => lab,
+        Err(e) => {
+            return Grade {
+                kind: "ss".into(),
+                predicted_rms_error_counts: predicted,
+                verdict: format!("refused: {e:#}"),
+                ..unreadable(name, &e)
+            };
+        }
+    };
+    let m = lab.metrics;
+    Grade {
+        file: name,
+        kind: "ss".into(),
+        controller: None,
+        predicted_rms_error_counts: predicted,
+        measured_rms_error_counts: Some(m.rms_error_counts),
+        peak_command_v: Some(m.peak_command_v),
+        saturated_fraction: Some(m.saturated_fraction),
+        hit_bumpers: Some(lab.travel.exceeded),
+        verdict: verdict(false, lab.travel.exceeded, &m, predicted, tolerance),
+    }
+}
+
+/// The row of a file that could not be read.
+fn unreadable(name: String, e: &dyn std::fmt::Display) -> Grade {
+    Grade {
+        file: name,
+        kind: "—".into(),
+        controller: None,
+        predicted_rms_error_counts: None,
+        measured_rms_error_counts: None,
+        peak_command_v: None,
+        saturated_fraction: None,
+        hit_bumpers: None,
+        verdict: format!("unreadable: {e:#}"),
+    }
 }
 
 fn print_table(out: &mut impl Write, source: &str, grades: &[Grade]) -> Result<()> {
@@ -180,8 +249,7 @@ fn print_table(out: &mut impl Write, source: &str, grades: &[Grade]) -> Result<(
             out,
             "{:<20} {:<8} {:>14} {:>13} {:>10}  {}",
             g.file,
-            g.controller
-                .map_or("—".to_string(), |c| c.kind().to_string()),
+            g.kind,
             opt(g.predicted_rms_error_counts, 2),
             opt(g.measured_rms_error_counts, 2),
             opt(g.peak_command_v, 3),

@@ -178,6 +178,12 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
     let (rig, source) = varied_rig(&args.rig)?;
+    if let Some(path) = &args.file
+        && let Some(file) = super::statespace::read_state_space_file(path)?
+    {
+        let source = format!("{source}{}", describe_variation(&args.rig));
+        return evaluate_state_space(args, path, &file, &rig, &source);
+    }
     let rig_time_base = Discrete::new(rig.timing.sample_time_s)?;
     let (controller, predicted) = match &args.file {
         Some(path) => {
@@ -201,7 +207,8 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
             predicted_rms_error_counts: predicted,
             rig_source: &source,
             rig: &rig,
-            controller: &lab.controller,
+            controller: Some(&lab.controller),
+            structure: None,
             command_limit_v: lab.command_limit_v,
             metrics: &lab.metrics,
             travel: &lab.travel,
@@ -221,13 +228,65 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
     Ok(())
 }
 
+/// `lab evaluate` of a Part II file (`<initials>ss….m`).
+fn evaluate_state_space(
+    args: &LabEvaluateArgs,
+    path: &Path,
+    file: &servolab::statespace::mfile::ReadBack,
+    rig: &RigParameters,
+    source: &str,
+) -> Result<()> {
+    let options = EvaluationOptions {
+        command_limit_v: args.limit_v,
+        travel_limit_counts: args.travel_limit_counts,
+    };
+    let lab = super::statespace::evaluate_state_space_file(path, &file.design, rig, &options)?;
+    let structure = servolab::statespace::mfile::structure_text(&file.design);
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let report = JsonReport {
+            predicted_rms_error_counts: file.predicted_rms_error_counts,
+            rig_source: source,
+            rig,
+            controller: None,
+            structure: Some(&structure),
+            command_limit_v: args.limit_v,
+            metrics: &lab.metrics,
+            travel: &lab.travel,
+            samples: args.samples.then_some(&lab.samples),
+        };
+        serde_json::to_writer(&mut out, &report)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    writeln!(out, "rig         {source}")?;
+    writeln!(out, "controller  state space: {structure}")?;
+    print_metrics(&mut out, &lab.metrics, args.limit_v)?;
+    print_travel(&mut out, &lab.travel)?;
+    if args.samples {
+        print_samples(&mut out, &lab.samples)?;
+    }
+    if let Some(p) = file.predicted_rms_error_counts {
+        writeln!(
+            out,
+            "predicted   {p:.4} counts (stated in the controller file)"
+        )?;
+    }
+    Ok(())
+}
+
 #[derive(Serialize)]
 struct JsonReport<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     predicted_rms_error_counts: Option<f64>,
     rig_source: &'a str,
     rig: &'a RigParameters,
-    controller: &'a Controller,
+    /// A Part I controller.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    controller: Option<&'a Controller>,
+    /// A Part II design's structure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    structure: Option<&'a str>,
     command_limit_v: f64,
     #[serde(flatten)]
     metrics: &'a LoopMetrics,
@@ -254,7 +313,14 @@ fn print_text(
         lab.samples.time_s.last().copied().unwrap_or(0.0)
     )?;
     print_metrics(out, &lab.metrics, lab.command_limit_v)?;
-    let t = &lab.travel;
+    print_travel(out, &lab.travel)?;
+    if samples {
+        print_samples(out, &lab.samples)?;
+    }
+    Ok(())
+}
+
+fn print_travel(out: &mut impl Write, t: &TravelCheck) -> Result<()> {
     match t.first_exceeded_at_sample {
         None => writeln!(
             out,
@@ -266,9 +332,6 @@ fn print_text(
             "travel      HIT THE BUMPERS: beyond ±{} counts from sample {k} on (peak {:.0} counts)",
             t.limit_counts, t.peak_travel_counts
         )?,
-    }
-    if samples {
-        print_samples(out, &lab.samples)?;
     }
     Ok(())
 }

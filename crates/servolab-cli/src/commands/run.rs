@@ -177,9 +177,10 @@ fn print_summary(
             out,
             "{:<8} {:<8} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
             row.kind.to_string(),
-            match row.method {
-                servolab::export::controller_files::DesignMethod::Analytic => "placed",
-                servolab::export::controller_files::DesignMethod::Tuned => "tuned",
+            match (&row.structure, row.method) {
+                (Some(s), _) if s.method_name() == "LQR" => "lqr",
+                (_, servolab::export::controller_files::DesignMethod::Analytic) => "placed",
+                (_, servolab::export::controller_files::DesignMethod::Tuned) => "tuned",
             },
             params.join(" "),
             opt(row.predicted_rms_error_counts, 2),

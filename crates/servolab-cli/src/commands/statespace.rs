@@ -17,7 +17,8 @@ use servolab::statespace::design::{
 use servolab::statespace::estimator::{EstimatorKind, EstimatorSource, GainForm};
 use servolab::statespace::place::{PlacementMethod, PoleSpec};
 use servolab::statespace::realize::{
-    observer_canonical, physical_from_continuous, position_velocity, zero_order_hold,
+    observer_canonical, physical_from_continuous, position_velocity, position_velocity_mode,
+    zero_order_hold,
 };
 use servolab::statespace::riccati::{KalmanNoise, bryson_weights};
 use servolab::statespace::simulate::{SimulationOptions, simulate};
@@ -85,7 +86,7 @@ pub struct StatespaceArgs {
     /// Command limit in volts (±).
     #[arg(long, default_value_t = 4.0)]
     pub limit_v: f64,
-    /// Your initials (lower case) for the file name <initials>ss[i][t].m.
+    /// Your initials (lower case) for the file name <initials>ss[q][i][t].m.
     #[arg(long, default_value = "sl")]
     pub initials: String,
     /// Folder to write the .m file to (created if missing); no file without it.
@@ -216,7 +217,8 @@ pub fn run(args: &StatespaceArgs) -> Result<()> {
 }
 
 /// The plant in physical states [y, ẏ, …] (from a constant-numerator G(s)), in position/velocity
-/// coordinates (a 2-state G(z)), or in observer canonical form (a higher-order G(z)).
+/// coordinates (a 2-state G(z)), with the beam mode's deflection and rate (a 4-state G(z) with a
+/// complex pair), or in observer canonical form (any other G(z)).
 fn plant_realization(args: &PlantArgs) -> Result<StateSpace> {
     let t = args.sample_time_s;
     if let (Some(num), Some(den), true) = (&args.plant_num, &args.plant_den, args.continuous) {
@@ -238,7 +240,8 @@ fn plant_realization(args: &PlantArgs) -> Result<StateSpace> {
     if canonical.order() == 2 {
         return position_velocity(&canonical).context("cannot find position/velocity coordinates");
     }
-    Ok(canonical)
+    // A 4-state model with the beam mode: [position, velocity, mode deflection, mode rate].
+    Ok(position_velocity_mode(&canonical).unwrap_or(canonical))
 }
 
 fn design_spec(args: &StatespaceArgs, n: usize) -> Result<DesignSpec> {
@@ -447,4 +450,37 @@ fn print_text(out: &mut impl Write, r: &Report) -> Result<()> {
         writeln!(out, "wrote       {}", path.display())?;
     }
     Ok(())
+}
+
+/// A Part II lab file `<initials>ss….m` (a file that assigns `Phi`), read back.
+pub(crate) fn read_state_space_file(path: &std::path::Path) -> Result<Option<mfile::ReadBack>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the controller file {}", path.display()))?;
+    if !mfile::is_state_space_text(&text) {
+        return Ok(None);
+    }
+    let back = mfile::parse(&text)
+        .with_context(|| format!("cannot read the state-space file {}", path.display()))?;
+    Ok(Some(back))
+}
+
+/// A Part II design run on `rig` over the brief's reference at the design's sample time,
+/// which must be the rig's.
+pub(crate) fn evaluate_state_space_file(
+    path: &std::path::Path,
+    d: &Design,
+    rig: &servolab::lab::rig::RigParameters,
+    options: &servolab::lab::evaluate::EvaluationOptions,
+) -> Result<servolab::pipeline::state_space::StateSpaceLab> {
+    let time_base = servolab::lti::Discrete::new(d.plant.sample_time_s)?;
+    time_base.require_same(
+        &servolab::lti::Discrete::new(rig.timing.sample_time_s)?,
+        &format!("the controller in {}", path.display()),
+        "the rig",
+        "redesign the controller at the rig's sample time",
+    )?;
+    let reference = build_trajectory(&TrajectorySpec::brief(), time_base)
+        .context("cannot build the reference trajectory")?;
+    servolab::pipeline::state_space::evaluate_state_space_on_rig(rig, d, &reference, options)
+        .with_context(|| format!("cannot evaluate {} on the rig", path.display()))
 }
