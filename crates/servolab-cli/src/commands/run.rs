@@ -182,7 +182,9 @@ fn print_summary(
             out,
             "{:<8} {:<14} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
             row.kind.to_string(),
-            row.method.name(),
+            row.structure
+                .as_ref()
+                .map_or(row.method.name(), |s| s.method_name()),
             params.join(" "),
             opt(row.predicted_rms_error_counts, 2),
             opt(row.lab_rms_error_counts, 2),

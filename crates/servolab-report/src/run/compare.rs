@@ -21,7 +21,10 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
         .map(|row| {
             vec![
                 format!("{}{}", row.kind, if row.submitted { " *" } else { "" }),
-                row.method.name().into(),
+                row.structure
+                    .as_ref()
+                    .map_or(row.method.name(), |s| s.method_name())
+                    .into(),
                 row.parameters
                     .iter()
                     .map(|(n, v)| format!("{n} = {}", format::number(*v, 5)))
