@@ -80,6 +80,20 @@ impl Default for DataConfig {
     }
 }
 
+impl DataConfig {
+    /// Checks `[data.variables]` ([`VariableMap::new`]'s rules), naming the table in the error.
+    pub fn check_variables(&self) -> Result<()> {
+        self.variables
+            .clone()
+            .validated()
+            .map(|_| ())
+            .map_err(|e| Error::InvalidConfig {
+                key: "data.variables".into(),
+                reason: e.to_string(),
+            })
+    }
+}
+
 /// Identification options.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -323,14 +337,7 @@ impl RunConfig {
         if !(0.0..=0.5).contains(&self.data.vary) {
             return bad("data.vary", self.data.vary, "a fraction from 0 to 0.5");
         }
-        self.data
-            .variables
-            .clone()
-            .validated()
-            .map_err(|e| Error::InvalidConfig {
-                key: "data.variables".into(),
-                reason: e.to_string(),
-            })?;
+        self.data.check_variables()?;
         let id = &self.identify;
         if id.min_order == 0 || id.min_order > id.max_order || id.max_order > 20 {
             return Err(Error::InvalidConfig {
