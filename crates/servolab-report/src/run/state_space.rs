@@ -228,10 +228,7 @@ fn best_part_one(r: &RunResult) -> Option<(String, f64)> {
                 Some(l) => Some(l.metrics.rms_error_counts),
                 None => d.predicted.rms_error_counts,
             }?;
-            Some((
-                format!("{} ({})", d.kind, d.method.name()),
-                rms,
-            ))
+            Some((format!("{} ({})", d.kind, d.method.name()), rms))
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
