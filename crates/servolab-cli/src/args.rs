@@ -278,11 +278,25 @@ pub struct DesignArgs {
     #[arg(long, default_value_t = 6.0)]
     pub min_gain_margin_db: f64,
     /// Tuner constraint: the smallest phase margin, degrees.
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = 30.0)]
     pub min_phase_margin_deg: f64,
     /// Tuner constraint: the largest chatter, volts.
     #[arg(long, default_value_t = 0.05)]
     pub max_chatter_v: f64,
+    /// Tuner constraint: the largest sensitivity peak Ms = max |1/(1 + DG)|.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_sensitivity_peak: f64,
+    /// Tuner constraint: the largest complementary sensitivity peak Mt = max |DG/(1 + DG)|.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_complementary_peak: f64,
+    /// Tuner constraint: the largest RMS command from ±½-count encoder quantization, volts.
+    #[arg(long, default_value_t = 0.05)]
+    pub max_noise_v: f64,
+    /// The tuner's load step at the plant's input during the final hold, volts (`servolab run`
+    /// uses the identified Coulomb friction; 0: tracking RMS alone, which is where this command
+    /// and `run` differ unless you give it).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub load_step_v: f64,
     /// Your initials (lower case) for the file name <initials><type>.m.
     #[arg(long, default_value = "sl")]
     pub initials: String,

@@ -79,6 +79,9 @@ fn tuned_lead_is_at_least_as_good_as_brute_force() {
         min_gain_margin_db: 0.0,
         min_phase_margin_deg: -180.0,
         max_chatter_v: f64::INFINITY,
+        max_sensitivity_peak: f64::INFINITY,
+        max_complementary_sensitivity_peak: f64::INFINITY,
+        max_noise_command_v: f64::INFINITY,
     };
     let options = TuneOptions {
         parameter_box: small_box,

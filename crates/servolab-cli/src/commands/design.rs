@@ -72,6 +72,7 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
         reference: &reference,
         target: PoleTarget::new(args.zeta.unwrap_or(DEFAULT_ZETA), wn)?,
         loop_options: LoopOptions::default(),
+        load_step_v: args.load_step_v,
     };
     // The pipeline's design stage: the same placement and tuning as `servolab run`.
     let outcome = if args.tune {
@@ -215,7 +216,11 @@ fn tune_options(
         min_gain_margin_db: args.min_gain_margin_db,
         min_phase_margin_deg: args.min_phase_margin_deg,
         max_chatter_v: args.max_chatter_v,
+        max_sensitivity_peak: args.max_sensitivity_peak,
+        max_complementary_sensitivity_peak: args.max_complementary_peak,
+        max_noise_command_v: args.max_noise_v,
     };
+    options.load_step_v = args.load_step_v;
     if let Some(path) = &args.start {
         options.starts = vec![start_from(path, kind)?];
     }

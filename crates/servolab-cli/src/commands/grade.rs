@@ -6,6 +6,8 @@
 //! - `unreadable: …` — the file does not parse (the reason is given; grading goes on);
 //! - `diverged` — the loop on the rig left every sensible bound;
 //! - `hit the bumpers` — the beam travelled beyond the travel limit;
+//! - `beam never moves` — the measured RMS is within 1 % of the reference's own RMS (the error
+//!   is the reference: the command stayed below the friction's breakaway level); failing;
 //! - `saturates` — the controller asked for more than the command limit at some sample;
 //! - `worse than predicted` — measured RMS above (1 + tolerance) × the RMS the file states;
 //! - `no prediction` — the file states no RMS;
@@ -146,6 +148,15 @@ fn grade(
         "diverged".to_string()
     } else if lab.travel.exceeded {
         "hit the bumpers".into()
+    } else if servolab::design::verdict::beam_never_moves(&m, reference) {
+        format!(
+            "beam never moves (failing): measured RMS {:.2} counts is within 1 % of the \
+             reference's own RMS {:.2}; the command (peak {:.3} V) stays below the friction's \
+             breakaway",
+            m.rms_error_counts,
+            servolab::design::verdict::reference_rms_counts(reference),
+            m.peak_command_v
+        )
     } else if m.saturated_fraction > 0.0 {
         "saturates".into()
     } else {

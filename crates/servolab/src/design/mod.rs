@@ -13,6 +13,7 @@
 //! | the reference's bandwidth | [`bandwidth`] | [`bandwidth::trajectory_bandwidth`] |
 //! | evaluation of one design | [`evaluate`] | [`evaluate::evaluate_design`] |
 //! | automatic tuning | [`tune`] | [`tune::tune`] |
+//! | verdicts on a run (beam never moves, hold error) | [`verdict`] | [`verdict::beam_never_moves`] |
 
 pub mod analytic;
 pub mod bandwidth;
@@ -21,3 +22,4 @@ pub mod root_locus;
 pub mod stated_time;
 pub mod targets;
 pub mod tune;
+pub mod verdict;

@@ -128,6 +128,9 @@ pub struct DesignConfig {
     pub constraints: Constraints,
     /// The command limit in the loop, ± volts.
     pub command_limit_v: f64,
+    /// The tuners' objective counts per count of error that a load step of the identified
+    /// Coulomb size leaves at the end of the hold ([`crate::design::tune::Score::objective`]).
+    pub hold_error_weight: f64,
 }
 
 impl Default for DesignConfig {
@@ -148,6 +151,7 @@ impl Default for DesignConfig {
             model_set: ModelSetChoice::Validated,
             constraints: Constraints::default(),
             command_limit_v: crate::brief::COMMAND_LIMIT_V,
+            hold_error_weight: crate::design::tune::DEFAULT_HOLD_ERROR_WEIGHT,
         }
     }
 }
@@ -389,12 +393,17 @@ seed = 6                      # seed of the tuners' sampling
 robustness = "worst_case"     # or "mean": over the model set
 model_set = "validated"       # or "chosen": which identified models the tuners must satisfy
 command_limit_v = 4.0         # the loop's command limit, ± V
+hold_error_weight = 1.0       # objective counts per count of error a Coulomb-sized load step
+                              # leaves at the end of the hold (0: tracking RMS alone)
 
 [design.constraints]
 max_peak_command_v = 4.0      # peak unclipped command
 min_gain_margin_db = 6.0
-min_phase_margin_deg = 40.0
+min_phase_margin_deg = 30.0   # Ms ≤ 2 alone implies PM ≥ 29° at every crossover
 max_chatter_v = 0.05          # RMS of the command's second difference / 4
+max_sensitivity_peak = 2.0    # Ms = max |1/(1 + DG)| on the frequency grid (6 dB)
+max_complementary_sensitivity_peak = 2.0  # Mt = max |DG/(1 + DG)|
+max_noise_command_v = 0.05    # RMS command from ±½-count encoder quantization
 
 [lab]
 evaluate = "auto"             # "auto": on the rig that made the data (skipped for your own

@@ -48,6 +48,7 @@ use crate::design::evaluate::DesignEvaluation;
 use crate::design::root_locus::RootLocus;
 use crate::design::targets::{PoleTarget, ZPlaneGrid, default_z_plane_grid};
 use crate::design::tune::Progress as TuneProgress;
+use crate::design::verdict::hold_error_counts;
 use crate::error::{Error, Result};
 use crate::export::controller_files::{DesignFile, DesignMethod, MFile};
 use crate::export::model_file::{ModelFile, ModelSource};
@@ -120,6 +121,11 @@ pub struct DesignOutcome {
     pub lab: Option<LabEvaluation>,
     /// Whether this is the submitted design of its form (the one in `<initials><type>.m`).
     pub submitted: bool,
+    /// The design judged as the tuners judge (every figure over the model set, against the
+    /// run's constraints), placed designs too.
+    pub score: Option<crate::design::tune::Score>,
+    /// Why this design is or is not the submitted one of its form, in a sentence.
+    pub choice: String,
 }
 
 /// A design that could not be made.
@@ -235,6 +241,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         reference: &reference.trajectory.position_counts,
         target: reference.target,
         loop_options,
+        load_step_v: identification.friction.coulomb_v.unwrap_or(0.0),
     };
     let mut stage = stages::design_stage(config, &inputs, progress)?;
     let lab_rig = lab_rig_choice(config, &data_source);
@@ -243,6 +250,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
             progress.stage("lab evaluation");
             let rig = stages::lab_rig(config, which, data_rig, time_base)?;
             stages::lab_stage(config, &rig, &mut stage.designs, inputs.reference)?;
+            stages::choose_on_rig(&mut stage.designs, &config.design.constraints);
             Some(rig.timing.sample_time_s)
         }
         None => None,
@@ -396,7 +404,8 @@ impl RunResult {
         let t = self.data.sample_time_s();
         for d in &self.designs {
             let rms = d.predicted.rms_error_counts;
-            if d.submitted {
+            // The lab implements lead, PD, PID and PIDlead; P and PI are counter-examples.
+            if d.submitted && stages::is_lab_form(d.kind) {
                 let name = MFile::file_name(&self.config.initials, d.kind)?;
                 files.push(OutputFile {
                     relative_path: Path::new("controllers").join(name),
@@ -457,6 +466,15 @@ impl RunResult {
                 phase_margin_deg: d.predicted.margins.phase_margin.map(|p| p.phase_margin_deg),
                 closed_loop_stable: d.predicted.margins.closed_loop_stable,
                 lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
+                lab_hold_error_counts: d
+                    .lab
+                    .as_ref()
+                    .and_then(|l| hold_error_counts(&l.samples, HOLD_S)),
+                lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
+                binding_constraint: stages::binding_constraint(d, &self.config.design.constraints),
+                sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
+                hold_error_predicted_counts: d.score.as_ref().map(|s| s.hold_error_counts),
+                choice: d.choice.clone(),
             })
             .collect();
         Summary {
@@ -546,4 +564,21 @@ pub struct SummaryRow {
     pub closed_loop_stable: bool,
     /// Whether the beam hit the bumpers on the rig.
     pub lab_hit_bumpers: Option<bool>,
+    /// Mean |e| over the final hold second on the rig, counts.
+    pub lab_hold_error_counts: Option<f64>,
+    /// Share of samples whose command exceeded the limit on the rig.
+    pub lab_saturated_fraction: Option<f64>,
+    /// The constraint that binds the design over the model set (the tightest, with its figure
+    /// and limit), or the ones it misses.
+    pub binding_constraint: Option<String>,
+    /// Largest sensitivity peak Ms over the model set.
+    pub sensitivity_peak: Option<f64>,
+    /// Largest |error| a Coulomb-sized load step leaves at the end of the hold over the model
+    /// set (linear), counts.
+    pub hold_error_predicted_counts: Option<f64>,
+    /// Why the design is or is not the submitted one of its form.
+    pub choice: String,
 }
+
+/// The final hold of the brief's reference, seconds (`lab_hold_error_counts` is over it).
+pub const HOLD_S: f64 = 1.0;

@@ -8,7 +8,7 @@ use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory
 use crate::design::evaluate::evaluate_design;
 use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
 use crate::design::targets::PoleTarget;
-use crate::design::tune::{Robustness, TuneOptions, TuneResult, tune};
+use crate::design::tune::{Constraints, Robustness, TuneOptions, TuneResult, score_design, tune};
 use crate::error::{Error, Result};
 use crate::export::controller_files::DesignMethod;
 use crate::feedback::Loop;
@@ -70,6 +70,9 @@ pub struct DesignInputs<'a> {
     pub target: PoleTarget,
     /// The loop's options.
     pub loop_options: LoopOptions,
+    /// The tuners' load step during the hold, volts: the identified Coulomb friction (0 when
+    /// the model has no friction term).
+    pub load_step_v: f64,
 }
 
 /// Every design of the run and the ones that could not be made.
@@ -123,6 +126,16 @@ pub fn design_stage(
                 Err(f) => stage.failures.push(f),
             }
         }
+    }
+    for d in &mut stage.designs {
+        let options = tune_options(config, d.kind, inputs, &[])?;
+        d.score = Some(score_design(
+            &inputs.models,
+            inputs.reference,
+            &inputs.loop_options,
+            &options,
+            &d.predicted.controller,
+        )?);
     }
     mark_submitted(&mut stage.designs);
     Ok(stage)
@@ -265,6 +278,8 @@ fn tune_options(
     options.seed = config.design.seed;
     options.robustness = config.design.robustness;
     options.constraints = config.design.constraints;
+    options.load_step_v = inputs.load_step_v;
+    options.hold_error_weight = config.design.hold_error_weight;
     let stable_everywhere = |start: &Controller| {
         inputs.models.iter().all(|g| {
             Simulation::new(g, start, &inputs.loop_options).is_ok()
@@ -296,6 +311,8 @@ fn outcome_of_analytic(inputs: &DesignInputs<'_>, a: &AnalyticDesign) -> Result<
         tuning: None,
         lab: None,
         submitted: false,
+        score: None,
+        choice: String::new(),
     })
 }
 
@@ -332,6 +349,8 @@ fn outcome_of_tuned(inputs: &DesignInputs<'_>, tuned: &TuneResult) -> Result<Des
         }),
         lab: None,
         submitted: false,
+        score: None,
+        choice: String::new(),
     })
 }
 
@@ -340,7 +359,14 @@ fn locus_of(plant: &TransferFunction<Discrete>, controller: &Controller) -> Resu
     root_locus(shape.loop_gain(), &RootLocusOptions::default())
 }
 
-/// The submitted design of each form: the tuned one when there is one, else pole placement.
+/// Whether the lab implements `kind` (lead, PD, PID, PIDlead); P and PI are the brief's
+/// counter-examples, shown but not submitted.
+pub fn is_lab_form(kind: ControllerKind) -> bool {
+    !matches!(kind, ControllerKind::P | ControllerKind::Pi)
+}
+
+/// The submitted design of each lab form before the rig is seen: the tuned one when there is
+/// one, else pole placement.
 fn mark_submitted(designs: &mut [DesignOutcome]) {
     for kind in ControllerKind::ALL {
         let tuned = designs
@@ -349,8 +375,95 @@ fn mark_submitted(designs: &mut [DesignOutcome]) {
         let analytic = designs
             .iter()
             .position(|d| d.kind == kind && d.method == DesignMethod::Analytic);
-        if let Some(i) = tuned.or(analytic) {
-            designs[i].submitted = true;
+        let chosen = tuned.or(analytic).filter(|_| is_lab_form(kind));
+        for (i, d) in designs.iter_mut().enumerate() {
+            if d.kind != kind {
+                continue;
+            }
+            d.submitted = chosen == Some(i);
+            d.choice = if !is_lab_form(kind) {
+                "a counter-example: the lab does not implement this form".into()
+            } else if d.submitted {
+                "submitted: the tuned design of its form (no rig evaluation)".into()
+            } else {
+                "not submitted: the tuned design of its form is".into()
+            };
         }
+    }
+}
+
+/// Largest share of saturated samples on the rig for a design to be submitted.
+pub const MAX_LAB_SATURATED_FRACTION: f64 = 0.05;
+
+/// Why `d` cannot be submitted on its rig run (`None`: it can): a missed specification over
+/// the model set, a saturated command, the bumpers.
+fn rig_rejection(d: &DesignOutcome, c: &Constraints) -> Option<String> {
+    let lab = d.lab.as_ref()?;
+    if let Some(b) = binding_constraint(d, c).filter(|b| b.starts_with("misses")) {
+        return Some(b);
+    }
+    if lab.metrics.saturated_fraction > MAX_LAB_SATURATED_FRACTION {
+        return Some(format!(
+            "saturates {:.1} % of samples on the rig (limit 5 %)",
+            100.0 * lab.metrics.saturated_fraction
+        ));
+    }
+    lab.travel
+        .exceeded
+        .then(|| "the beam hit the bumpers on the rig".to_string())
+}
+
+/// The submitted design of each lab form chosen on the rig: of its placed and tuned designs,
+/// the one with the lowest rig RMS among those that meet every specification over the model
+/// set and on the rig ([`rig_rejection`]); each design's [`DesignOutcome::choice`] says why.
+pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
+    for kind in ControllerKind::ALL.into_iter().filter(|k| is_lab_form(*k)) {
+        let rms = |d: &DesignOutcome| d.lab.as_ref().map(|l| l.metrics.rms_error_counts);
+        let best = designs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.kind == kind && rig_rejection(d, c).is_none())
+            .filter_map(|(i, d)| Some((i, rms(d)?)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((chosen, chosen_rms)) = best else {
+            continue; // nothing eligible: the tuned design stays, with its misses flagged
+        };
+        for (i, d) in designs
+            .iter_mut()
+            .enumerate()
+            .filter(|(_, d)| d.kind == kind)
+        {
+            d.submitted = i == chosen;
+            let own = rms(d).unwrap_or(f64::NAN);
+            d.choice = match rig_rejection(d, c) {
+                _ if i == chosen => format!(
+                    "submitted: the lowest rig RMS of its form ({own:.2} counts) among the \
+                     designs that meet every specification"
+                ),
+                Some(why) => format!("not submitted: {why} (rig RMS {own:.2} counts)"),
+                None => format!(
+                    "not submitted: rig RMS {own:.2} counts, above the submitted design's \
+                     {chosen_rms:.2}"
+                ),
+            };
+        }
+    }
+}
+
+/// The constraint that binds `d` over the model set: "binds: <figure>" (the tightest) when it
+/// meets every one, else "misses: <figures>"; `None` without a score.
+pub fn binding_constraint(d: &DesignOutcome, c: &Constraints) -> Option<String> {
+    let s = d.score.as_ref()?;
+    let all = s.bindings(c);
+    let missed: Vec<String> = all
+        .iter()
+        .filter(|b| b.slack_fraction < 0.0)
+        .map(|b| b.figure.clone())
+        .chain((s.spectral_radius >= 1.0).then(|| "closed loop unstable".to_string()))
+        .collect();
+    if missed.is_empty() {
+        all.first().map(|b| format!("binds: {}", b.figure))
+    } else {
+        Some(format!("misses: {}", missed.join("; ")))
     }
 }
