@@ -54,7 +54,10 @@ fn expected_files() -> Vec<PathBuf> {
     .map(PathBuf::from)
     .collect();
     for kind in ["p", "pi", "lead", "pd", "pid", "pidlead"] {
-        v.push(PathBuf::from(format!("controllers/sl{kind}.m")));
+        // .m files only for the forms the lab implements; P and PI are counter-examples.
+        if !matches!(kind, "p" | "pi") {
+            v.push(PathBuf::from(format!("controllers/sl{kind}.m")));
+        }
         v.push(PathBuf::from(format!("designs/{kind}-analytic.json")));
     }
     for kind in ["lead", "pd", "pid", "pidlead"] {

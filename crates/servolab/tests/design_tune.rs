@@ -120,7 +120,19 @@ fn tuned_lead_is_at_least_as_good_as_brute_force() {
     .unwrap();
     let s = &result.best_score;
     assert!(s.feasible && s.peak_command_v <= 4.0);
-    assert!(s.gain_margin_db.unwrap() >= 6.0 - 1e-9 && s.phase_margin_deg.unwrap() >= 40.0 - 1e-9);
+    assert!(s.gain_margin_db.unwrap() >= 6.0 - 1e-9 && s.phase_margin_deg.unwrap() >= 30.0 - 1e-9);
+    assert!(s.sensitivity_peak <= 2.0 && s.complementary_sensitivity_peak <= 2.0);
+    // The grid's margins against the exact polynomial method (a second method).
+    let exact = servolab::lti::margins::margins(
+        &result
+            .best
+            .transfer_function(0.04)
+            .unwrap()
+            .series(&plant)
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(exact.phase_margin.unwrap().phase_margin_deg >= 30.0 - 1e-6);
     assert!(
         s.rms_error_counts < best_grid,
         "{} vs {best_grid}",

@@ -65,6 +65,7 @@ fn design_block(
                 ""
             }
         )),
+        Block::Paragraph(rig_words(r, d)),
         Block::Table(Table {
             header: vec!["figure".into(), "predicted".into(), lab_label(r).into()],
             rows,
@@ -122,6 +123,64 @@ fn parameter_text(p: &servolab::design::evaluate::DesignEvaluation) -> String {
         ));
     }
     params
+}
+
+/// What the design does on the rig and why the prediction differs, from the figures: the
+/// choice and the binding constraint, a beam that never moves, the hold error against the
+/// linear prediction with the Coulomb load step, saturation.
+fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
+    let c = &r.config.design.constraints;
+    let mut out = format!("Choice: {}.", d.choice);
+    if let Some(b) = servolab::pipeline::stages::binding_constraint(d, c) {
+        out.push_str(&format!(" Over the model set it {b}."));
+    }
+    let Some(lab) = &d.lab else {
+        return out;
+    };
+    let m = &lab.metrics;
+    if servolab::design::verdict::beam_never_moves(m, &r.trajectory.position_counts) {
+        out.push_str(&format!(
+            " On the {} the beam never moves: the RMS error {} counts is the reference's own, \
+             because the command peaks at {} V, below the {} V that breaks the friction away.",
+            lab_label(r),
+            format::number(m.rms_error_counts, 4),
+            format::number(m.peak_command_v, 3),
+            format::optional(r.identification.friction.static_v, 3)
+        ));
+        return out;
+    }
+    if let Some(p) = d.predicted.rms_error_counts {
+        out.push_str(&format!(
+            " On the {} the RMS is {} counts against {} predicted ({:+.1} %).",
+            lab_label(r),
+            format::number(m.rms_error_counts, 4),
+            format::number(p, 4),
+            100.0 * (m.rms_error_counts / p - 1.0)
+        ));
+    }
+    let hold =
+        servolab::design::verdict::hold_error_counts(&lab.samples, servolab::pipeline::HOLD_S);
+    if let (Some(h), Some(s)) = (hold, &d.score) {
+        out.push_str(&format!(
+            " The hold ends {} counts off on average over its last second, where the linear \
+             model with a Coulomb-sized load step leaves {} counts: {}",
+            format::number(h, 3),
+            format::number(s.hold_error_counts, 3),
+            if h > 2.0 * s.hold_error_counts.max(0.5) {
+                "friction sticks the beam short of the target (a dead band the linear model \
+                 does not have), which integral action only removes slowly if at all."
+            } else {
+                "the friction's effect is as the model with the load step predicts."
+            }
+        ));
+    }
+    if m.saturated_fraction > 0.0 {
+        out.push_str(&format!(
+            " The command saturates on {} % of the samples.",
+            format::number(100.0 * m.saturated_fraction, 3)
+        ));
+    }
+    out
 }
 
 /// The line a closed design shows: its RMS predicted and on the rig, and what it misses.

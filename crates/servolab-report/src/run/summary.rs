@@ -121,6 +121,30 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
             "lower the high-frequency gain (a smaller K or a lead zero nearer z = 1)",
         );
     }
+    if let Some(score) = &d.score
+        && score.sensitivity_peak > c.max_sensitivity_peak
+    {
+        miss(
+            format!(
+                "Ms {} > {} over the model set",
+                format::number(score.sensitivity_peak, 3),
+                format::number(c.max_sensitivity_peak, 3)
+            ),
+            "lower K or add phase lead where |1 + DG| is smallest (often at the beam mode)",
+        );
+    }
+    if let Some(lab) = &d.lab
+        && lab.metrics.saturated_fraction > servolab::pipeline::stages::MAX_LAB_SATURATED_FRACTION
+    {
+        miss(
+            format!(
+                "{} % of samples saturated on the {} (limit 5 %)",
+                format::number(100.0 * lab.metrics.saturated_fraction, 3),
+                lab_label(r)
+            ),
+            "lower K or ωn: the command hits the ±4 V limit",
+        );
+    }
     if let Some(lab) = &d.lab
         && lab.travel.exceeded
     {
@@ -222,10 +246,11 @@ pub(super) fn section(r: &RunResult) -> Section {
             header: header.iter().map(|h| h.to_string()).collect(),
             rows,
             caption: format!(
-                "The submitted controller of each form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}°, chatter ≤ {} V.",
+                "The submitted controller of each lab form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}°, Ms ≤ {}, chatter ≤ {} V, at most 5 % of samples saturated on the rig.",
                 format::number(c.max_peak_command_v, 3),
                 format::number(c.min_gain_margin_db, 3),
                 format::number(c.min_phase_margin_deg, 3),
+                format::number(c.max_sensitivity_peak, 3),
                 format::number(c.max_chatter_v, 3)
             ),
         }),

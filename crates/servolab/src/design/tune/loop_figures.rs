@@ -359,9 +359,10 @@ mod tests {
             (f.hold_error_counts - 0.15 / d1).abs() < 1e-6 * 0.15 / d1,
             "{f:?}"
         );
-        let pi =
-            Controller::from_parameters(ControllerKind::Pi, &[("b", -0.99), ("K", 0.01)]).unwrap();
-        let f = grid.figures(&pi, 0.15, 4000).unwrap();
+        // Closed-loop spectral radius 0.9958 (numpy roots): the error decays by e^-25 in 6000.
+        let pi = Controller::from_parameters(ControllerKind::Pi, &[("b", -0.995), ("K", 0.0005)])
+            .unwrap();
+        let f = grid.figures(&pi, 0.15, 6000).unwrap();
         assert!(
             f.spectral_radius < 1.0 && f.hold_error_counts < 1e-3,
             "{f:?}"
