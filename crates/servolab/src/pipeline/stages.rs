@@ -415,7 +415,7 @@ fn rig_rejection(d: &DesignOutcome, c: &Constraints) -> Option<String> {
 
 /// The submitted design of each lab form chosen on the rig: of its placed and tuned designs,
 /// the one with the lowest rig RMS among those that meet every specification over the model
-/// set and on the rig ([`rig_rejection`]); each design's [`DesignOutcome::choice`] says why.
+/// set and on the rig (not saturated over 5 %, off the bumpers); each design's [`DesignOutcome::choice`] says why.
 pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
     for kind in ControllerKind::ALL.into_iter().filter(|k| is_lab_form(*k)) {
         let rms = |d: &DesignOutcome| d.lab.as_ref().map(|l| l.metrics.rms_error_counts);
@@ -450,8 +450,8 @@ pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
     }
 }
 
-/// The constraint that binds `d` over the model set: "binds: <figure>" (the tightest) when it
-/// meets every one, else "misses: <figures>"; `None` without a score.
+/// The constraint that binds `d` over the model set: `binds: …` with the tightest figure when it
+/// meets every one, else `misses: …` with every missed one; `None` without a score.
 pub fn binding_constraint(d: &DesignOutcome, c: &Constraints) -> Option<String> {
     let s = d.score.as_ref()?;
     let all = s.bindings(c);
