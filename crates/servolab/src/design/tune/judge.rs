@@ -41,7 +41,7 @@ pub struct Constraints {
 }
 
 impl Default for Constraints {
-    /// The defaults and why (docs/design.md has the long form): the ±4 V limit of the brief;
+    /// The defaults and why: the ±4 V limit of the brief;
     /// Ms ≤ 2 (6 dB), the usual robustness bound, which implies |GM| ≥ 6 dB and PM ≥ 29° at
     /// every crossover; GM ≥ 6 dB and PM ≥ 30° stated beside it (the 40° of earlier versions
     /// bound at the crossovers the beam mode adds, where Ms is the better judge); Mt ≤ 2 (the
