@@ -6,6 +6,8 @@
 //! - `unreadable: …` — the file does not parse (the reason is given; grading goes on);
 //! - `diverged` — the loop on the rig left every sensible bound;
 //! - `hit the bumpers` — the beam travelled beyond the travel limit;
+//! - `beam never moves` — the measured RMS is within 1 % of the reference's own RMS (the error
+//!   is the reference: the command stayed below the friction's breakaway level); failing;
 //! - `saturates` — the controller asked for more than the command limit at some sample;
 //! - `worse than predicted` — measured RMS above (1 + tolerance) × the RMS the file states;
 //! - `no prediction` — the file states no RMS;
@@ -112,7 +114,7 @@ fn grade(
     match super::statespace::read_state_space_file(path) {
         Ok(Some(file)) => {
             return Ok(grade_state_space(
-                path, name, &file, rig, options, tolerance,
+                path, name, &file, rig, reference, options, tolerance,
             ));
         }
         Ok(None) => {}
@@ -147,6 +149,7 @@ fn grade(
         diverged,
         lab.travel.exceeded,
         &m,
+        reference,
         file.predicted_rms_error_counts,
         tolerance,
     );
@@ -168,6 +171,7 @@ fn verdict(
     diverged: bool,
     hit_bumpers: bool,
     m: &servolab::simulate::LoopMetrics,
+    reference: &[f64],
     predicted: Option<f64>,
     tolerance: f64,
 ) -> String {
@@ -175,6 +179,15 @@ fn verdict(
         "diverged".to_string()
     } else if hit_bumpers {
         "hit the bumpers".into()
+    } else if servolab::design::verdict::beam_never_moves(m, reference) {
+        format!(
+            "beam never moves (failing): measured RMS {:.2} counts is within 1 % of the \
+             reference's own RMS {:.2}; the command (peak {:.3} V) stays below the friction's \
+             breakaway",
+            m.rms_error_counts,
+            servolab::design::verdict::reference_rms_counts(reference),
+            m.peak_command_v
+        )
     } else if m.saturated_fraction > 0.0 {
         "saturates".into()
     } else {
@@ -192,6 +205,7 @@ fn grade_state_space(
     name: String,
     file: &servolab::statespace::mfile::ReadBack,
     rig: &RigParameters,
+    reference: &[f64],
     options: &EvaluationOptions,
     tolerance: f64,
 ) -> Grade {
@@ -217,7 +231,14 @@ fn grade_state_space(
         peak_command_v: Some(m.peak_command_v),
         saturated_fraction: Some(m.saturated_fraction),
         hit_bumpers: Some(lab.travel.exceeded),
-        verdict: verdict(false, lab.travel.exceeded, &m, predicted, tolerance),
+        verdict: verdict(
+            false,
+            lab.travel.exceeded,
+            &m,
+            reference,
+            predicted,
+            tolerance,
+        ),
     }
 }
 

@@ -34,6 +34,7 @@ use std::cell::RefCell;
 use serde::Serialize;
 
 use crate::design::targets::PoleTarget;
+use crate::design::verdict::hold_error_counts;
 use crate::error::{Error, Result};
 use crate::lab::evaluate::{EvaluationOptions, TravelCheck, evaluate_controller_on_rig};
 use crate::lab::rig::RigParameters;
@@ -342,6 +343,15 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
             .chain(&d.estimator_poles)
             .all(|z| z.re.hypot(z.im) < 1.0),
         lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
+        lab_hold_error_counts: d
+            .lab
+            .as_ref()
+            .and_then(|l| hold_error_counts(&l.samples, super::HOLD_S)),
+        lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
+        binding_constraint: None,
+        sensitivity_peak: None,
+        hold_error_predicted_counts: None,
+        choice: "a Part II design: every one is exported".into(),
         structure: Some(d.structure.clone()),
     }
 }
