@@ -1,17 +1,22 @@
 //! Issue-level acceptance of the default run (virtual rig, seed 0): every submitted lab form
 //! measures at most 60 counts on the rig and the best at most 45, none saturates more than 5 %
 //! of its samples, a placed design that measures better than the submitted one of its form
-//! names the specification it misses, and P and PI are counter-examples, not submitted.
+//! names the specification it misses, and P and PI are counter-examples, not submitted. (Part
+//! II's state-space rows, every one exported, are checked in `statespace_rig.rs`.)
 
 use servolab::controller::ControllerKind;
-use servolab::pipeline::{Quiet, RunConfig, run_pipeline};
+use servolab::pipeline::{DesignKind, Quiet, RunConfig, run_pipeline};
 
 #[test]
 fn submitted_designs_work_on_the_rig() {
     let result = run_pipeline(&RunConfig::default(), &Quiet).unwrap();
     let summary = result.summary();
-    let submitted: Vec<_> = summary.designs.iter().filter(|d| d.submitted).collect();
-    let kinds: Vec<ControllerKind> = submitted.iter().map(|d| d.kind).collect();
+    let submitted: Vec<_> = summary
+        .designs
+        .iter()
+        .filter(|d| d.submitted && d.kind != DesignKind::StateSpace)
+        .collect();
+    let kinds: Vec<DesignKind> = submitted.iter().map(|d| d.kind).collect();
     assert_eq!(
         kinds,
         [
@@ -20,6 +25,7 @@ fn submitted_designs_work_on_the_rig() {
             ControllerKind::Pid,
             ControllerKind::PidLead
         ]
+        .map(DesignKind::Form)
     );
     let mut best = f64::INFINITY;
     for d in &submitted {

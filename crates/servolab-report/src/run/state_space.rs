@@ -345,12 +345,53 @@ fn per_design(
 fn figure_blocks(r: &RunResult, ss: &StateSpaceStage, figures: &mut Figures) -> Result<Vec<Block>> {
     let lab = lab_label(r);
     let on_rig = r.lab_rig.is_some();
+    let source = if on_rig { lab } else { "predicted" };
+    let poles: Vec<Plot> = ss.designs.iter().map(z_plane).collect();
+    let limit = r.config.design.command_limit_v;
+    let [tracking, command] = tracking_and_command(r, ss, source);
+    let mut blocks = vec![
+        figures.plot(
+            "state-space poles",
+            3,
+            &poles,
+            "Part II: the closed-loop poles of the state feedback (×, the integrator's included) and the estimator-error poles (○) of each design on the z-plane.",
+        )?,
+        figures.plot(
+            "state-space tracking and command",
+            2,
+            &[tracking, command],
+            &format!("Part II: the tracking error and the applied command of each design ({source}), with the ±{} V limit.", format::number(limit, 3)),
+        )?,
+    ];
+    let estimator = estimator_panels(r, ss, on_rig);
+    blocks.push(figures.plot(
+        "state-space estimator error",
+        2,
+        &estimator,
+        &format!(
+            "Part II: the estimator's position error on the design model when x̂(0) is {} counts off (it decays at the estimator poles while the loop tracks){}.",
+            format::number(servolab::pipeline::state_space::ESTIMATOR_START_ERROR_COUNTS, 3),
+            if on_rig { format!(", and what the estimate misses of the measurement on the {lab}") } else { String::new() }
+        ),
+    )?);
+    if on_rig {
+        blocks.push(figures.plot(
+            "state-space predicted against rig",
+            1,
+            &[predicted_against_rig(r, ss)],
+            &format!("Predicted against {lab} RMS of every Part I design (○) and Part II design (×); on the dashed line the prediction is exact."),
+        )?);
+    }
+    Ok(blocks)
+}
+
+/// The tracking error and the applied command of every design (on the rig when it ran), with
+/// the ±limit guides.
+fn tracking_and_command(r: &RunResult, ss: &StateSpaceStage, source: &str) -> [Plot; 2] {
     let signals = |d: &StateSpaceOutcome| match &d.lab {
         Some(l) => l.samples.clone(),
         None => d.predicted.samples.clone(),
     };
-    let source = if on_rig { lab } else { "predicted" };
-    let poles: Vec<Plot> = ss.designs.iter().map(z_plane).collect();
     let tracking = per_design(
         ss,
         &format!("tracking error ({source})"),
@@ -382,6 +423,13 @@ fn figure_blocks(r: &RunResult, ss: &StateSpaceStage, figures: &mut Figures) -> 
         -limit,
         &format!("−{} V", format::number(limit, 3)),
     );
+    [tracking, command]
+}
+
+/// The estimator's error from a wrong start on the model, and what the estimate misses of the
+/// measurement on the rig when it ran.
+fn estimator_panels(r: &RunResult, ss: &StateSpaceStage, on_rig: bool) -> Vec<Plot> {
+    let lab = lab_label(r);
     let t = r.trajectory.time_s.clone();
     let start = per_design(
         ss,
@@ -393,20 +441,6 @@ fn figure_blocks(r: &RunResult, ss: &StateSpaceStage, figures: &mut Figures) -> 
             (!e.is_empty()).then(|| (t[..e.len()].to_vec(), e))
         },
     );
-    let mut blocks = vec![
-        figures.plot(
-            "state-space poles",
-            3,
-            &poles,
-            "Part II: the closed-loop poles of the state feedback (×, the integrator's included) and the estimator-error poles (○) of each design on the z-plane.",
-        )?,
-        figures.plot(
-            "state-space tracking and command",
-            2,
-            &[tracking, command],
-            &format!("Part II: the tracking error and the applied command of each design ({source}), with the ±{} V limit.", format::number(limit, 3)),
-        )?,
-    ];
     let mut estimator = vec![start];
     if on_rig {
         estimator.push(per_design(
@@ -424,25 +458,7 @@ fn figure_blocks(r: &RunResult, ss: &StateSpaceStage, figures: &mut Figures) -> 
             },
         ));
     }
-    blocks.push(figures.plot(
-        "state-space estimator error",
-        2,
-        &estimator,
-        &format!(
-            "Part II: the estimator's position error on the design model when x̂(0) is {} counts off (it decays at the estimator poles while the loop tracks){}.",
-            format::number(servolab::pipeline::state_space::ESTIMATOR_START_ERROR_COUNTS, 3),
-            if on_rig { format!(", and what the estimate misses of the measurement on the {lab}") } else { String::new() }
-        ),
-    )?);
-    if on_rig {
-        blocks.push(figures.plot(
-            "state-space predicted against rig",
-            1,
-            &[predicted_against_rig(r, ss)],
-            &format!("Predicted against {lab} RMS of every Part I design (○) and Part II design (×); on the dashed line the prediction is exact."),
-        )?);
-    }
-    Ok(blocks)
+    estimator
 }
 
 fn predicted_against_rig(r: &RunResult, ss: &StateSpaceStage) -> Plot {

@@ -51,17 +51,27 @@ pub(super) struct Miss {
 /// Every specification `d` misses: stability, peak command, margins and chatter on the chosen
 /// model (the tuners' constraints), and the beam's travel on the rig.
 pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
+    let mut out = Vec::new();
+    loop_misses(r, d, &mut out);
+    robustness_and_rig_misses(r, d, &mut out);
+    out
+}
+
+/// Adds a miss with its advice.
+fn push_miss(out: &mut Vec<Miss>, what: String, advice: &str) {
+    out.push(Miss {
+        what,
+        advice: advice.into(),
+    });
+}
+
+/// The misses of the loop on the chosen model: stability, peak command, GM and PM.
+fn loop_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
     let c = &r.config.design.constraints;
     let p = &d.predicted;
-    let mut out = Vec::new();
-    let mut miss = |what: String, advice: &str| {
-        out.push(Miss {
-            what,
-            advice: advice.into(),
-        })
-    };
     if !p.margins.closed_loop_stable {
-        miss(
+        push_miss(
+            out,
             "closed loop unstable".into(),
             "lower K, or move the zeros so the locus stays inside the unit circle",
         );
@@ -69,7 +79,8 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
     if let Some(peak) = p.peak_command_v
         && peak > c.max_peak_command_v
     {
-        miss(
+        push_miss(
+            out,
             format!(
                 "peak |v| {} V > {} V",
                 format::number(peak, 3),
@@ -81,7 +92,8 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
     if let Some(gm) = p.margins.gain_margin
         && gm.gain_margin_db.abs() < c.min_gain_margin_db
     {
-        miss(
+        push_miss(
+            out,
             format!(
                 "GM {} dB < {} dB",
                 format::number(gm.gain_margin_db.abs(), 3),
@@ -93,7 +105,8 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
     if let Some(pm) = p.margins.phase_margin
         && pm.phase_margin_deg < c.min_phase_margin_deg
     {
-        miss(
+        push_miss(
+            out,
             format!(
                 "PM {}° < {}°",
                 format::number(pm.phase_margin_deg, 3),
@@ -109,10 +122,18 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
             },
         );
     }
+}
+
+/// The misses of robustness and on the rig: chatter, Ms over the model set, saturation on the rig,
+/// the bumpers.
+fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
+    let c = &r.config.design.constraints;
+    let p = &d.predicted;
     if let Some(chatter) = p.chatter_v
         && chatter > c.max_chatter_v
     {
-        miss(
+        push_miss(
+            out,
             format!(
                 "chatter {} V > {} V",
                 format::number(chatter, 3),
@@ -124,7 +145,8 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
     if let Some(score) = &d.score
         && score.sensitivity_peak > c.max_sensitivity_peak
     {
-        miss(
+        push_miss(
+            out,
             format!(
                 "Ms {} > {} over the model set",
                 format::number(score.sensitivity_peak, 3),
@@ -136,7 +158,8 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
     if let Some(lab) = &d.lab
         && lab.metrics.saturated_fraction > servolab::pipeline::stages::MAX_LAB_SATURATED_FRACTION
     {
-        miss(
+        push_miss(
+            out,
             format!(
                 "{} % of samples saturated on the {} (limit 5 %)",
                 format::number(100.0 * lab.metrics.saturated_fraction, 3),
@@ -148,12 +171,12 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
     if let Some(lab) = &d.lab
         && lab.travel.exceeded
     {
-        miss(
+        push_miss(
+            out,
             format!("the beam hit the bumpers on the {}", lab_label(r)),
             "lower the gain: the overshoot is larger than the beam's travel",
         );
     }
-    out
 }
 
 /// The chosen model in words: its structure, G(z) and its physical reading.
