@@ -512,12 +512,12 @@ fn an_infeasible_tune_is_reported_not_fatal() {
         );
         assert!(f["reason"].as_str().unwrap().contains("constraints"));
     }
-    // Every form still has its pole-placement design.
+    // Every form still has its pole-placement design (Part II's ss rows aside).
     let designs = summary["designs"].as_array().unwrap();
     assert!(
         designs
             .iter()
-            .filter(|d| d["method"] == "pole_placement")
+            .filter(|d| d["kind"] != "ss" && d["method"] == "pole_placement")
             .count()
             == 6
     );

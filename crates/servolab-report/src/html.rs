@@ -303,6 +303,8 @@ details > summary { cursor: pointer; font-weight: 600; }
   section { break-before: page; }
   section#summary { break-before: auto; }
   figure, table, tr { break-inside: avoid; }
+  figure { margin: 0.5rem 0; }
+  figure.plot .panels { width: 88%; margin: 0 auto; }
   h2, h3, summary { break-after: avoid; }
   details { border: none; padding: 0; }
 }

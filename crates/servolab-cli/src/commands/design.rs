@@ -75,17 +75,7 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
         loop_options: LoopOptions::default(),
         load_step_v: args.load_step_v,
     };
-    // The pipeline's design stage: the same placement and tuning as `servolab run`.
-    let outcome = if args.tune {
-        let options = tune_options(args, kind, &inputs)?;
-        let show = !args.json && std::io::stderr().is_terminal();
-        match design_by_tuning(&inputs, &options, &Bars::new(show, false))? {
-            Ok(outcome) => outcome,
-            Err(failure) => bail!("{}", failure.reason),
-        }
-    } else {
-        design_by_placement(&inputs, kind)?
-    };
+    let outcome = design_stage(args, kind, &inputs)?;
     let evaluation = &outcome.predicted;
     let controller = evaluation.controller;
     let (Some(rms), Some(peak), Some(chatter)) = (
@@ -136,6 +126,24 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
         print_text(&mut out, &outcome, &files)?;
     }
     Ok(())
+}
+
+/// The pipeline's design stage for one form: the same placement and tuning as `servolab run`.
+fn design_stage(
+    args: &DesignArgs,
+    kind: ControllerKind,
+    inputs: &DesignInputs,
+) -> Result<DesignOutcome> {
+    if args.tune {
+        let options = tune_options(args, kind, inputs)?;
+        let show = !args.json && std::io::stderr().is_terminal();
+        match design_by_tuning(inputs, &options, &Bars::new(show, false))? {
+            Ok(outcome) => Ok(outcome),
+            Err(failure) => bail!("{}", failure.reason),
+        }
+    } else {
+        Ok(design_by_placement(inputs, kind)?)
+    }
 }
 
 /// The `.m` and JSON paths in the output folder (an existing one without `--force` is an
