@@ -132,7 +132,7 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
 fn design_stage(
     args: &DesignArgs,
     kind: ControllerKind,
-    inputs: &DesignInputs,
+    inputs: &DesignInputs<'_>,
 ) -> Result<DesignOutcome> {
     if args.tune {
         let options = tune_options(args, kind, inputs)?;
