@@ -1,0 +1,143 @@
+//! Tests of the SVG renderer (`render.rs`).
+
+use super::*;
+use crate::plot::{Axis, Series};
+#[test]
+fn every_style_and_scale_renders() {
+    for (xs, ys) in [
+        (Scale::Linear, Scale::Linear),
+        (Scale::Log, Scale::Log),
+        (Scale::Log, Scale::Linear),
+    ] {
+        let axis = |s: Scale, l: &str| Axis {
+            label: l.into(),
+            scale: s,
+            range: None,
+            floor: None,
+        };
+        let x: Vec<f64> = (1..50).map(f64::from).collect();
+        let y: Vec<f64> = x.iter().map(|v| v * v).collect();
+        let mut plot = Plot::new(axis(xs, "f (Hz)"), axis(ys, "|X| (counts)"))
+            .titled("all styles")
+            .with_guide(Orientation::Horizontal, 100.0, "limit")
+            .with_guide(Orientation::Vertical, 10.0, "wc")
+            .with_note((5.0, 25.0), "note");
+        for (i, style) in [
+            Style::Line,
+            Style::Dashed,
+            Style::Faint,
+            Style::Steps,
+            Style::Points(Marker::Cross),
+            Style::Points(Marker::Circle),
+            Style::Points(Marker::Square),
+            Style::Points(Marker::Dot),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            plot = plot.with_series(
+                Series::line(
+                    &format!("s{i}"),
+                    x.clone(),
+                    y.iter().map(|v| v + i as f64).collect(),
+                )
+                .styled(style),
+            );
+        }
+        let svg = render_svg(&plot).unwrap();
+        assert!(svg.contains("f (Hz)") && svg.contains("|X| (counts)") && svg.contains("s7"));
+    }
+}
+
+#[test]
+fn undrawable_points_are_dropped_and_empty_plots_refused() {
+    let plot = Plot::new(Axis::log("x"), Axis::linear("y")).with_series(Series::line(
+        "a",
+        vec![-1.0, 0.0, 1.0, f64::NAN, 2.0],
+        vec![1.0, 2.0, 3.0, 4.0, f64::INFINITY],
+    ));
+    assert!(render_svg(&plot).is_ok());
+    let empty = Plot::new(Axis::log("x"), Axis::linear("y")).with_series(Series::line(
+        "a",
+        vec![-1.0],
+        vec![1.0],
+    ));
+    assert!(render_svg(&empty).is_err());
+}
+
+/// A line inside the window stays one piece, although the end of a clipped segment,
+/// a + 1·(b − a), need not be the next segment's start b bit for bit.
+#[test]
+fn equal_aspect_makes_square_ranges() {
+    let plot = Plot::new(Axis::linear("Re z"), Axis::linear("Im z"))
+        .with_series(Series::line("", vec![-1.0, 1.0], vec![-0.2, 0.2]))
+        .square(400);
+    let (x, y) = ranges(&plot).unwrap();
+    assert!(((x.1 - x.0) - (y.1 - y.0)).abs() < 1e-12);
+}
+
+/// The Fourier plot's defect: one numerical zero (1e-14) among values near 1e2 squashed the
+/// data. The floor keeps it out, the axis spans whole decades, and every tick label is a
+/// decade that reads back as a number.
+#[test]
+fn log_axes_have_a_floor_and_decade_labels() {
+    let x: Vec<f64> = (1..=40).map(f64::from).collect();
+    let mut y: Vec<f64> = x.iter().map(|v| 300.0 / (v * v)).collect();
+    y[20] = 1e-14;
+    let plot = Plot::new(Axis::log("f (Hz)"), Axis::log("|R| (counts·s)"))
+        .with_series(Series::line("r", x, y));
+    let (_, (lo, hi)) = ranges(&plot).unwrap();
+    assert!(
+        (lo / 0.1 - 1.0).abs() < 1e-8 && (hi / 1000.0 - 1.0).abs() < 1e-8,
+        "0.1875 … 300 in whole decades: {lo} … {hi}"
+    );
+    let svg = render_svg(&plot).unwrap();
+    let labels = crate::plot::svg::text_elements(&svg);
+    for decade in ["10⁻¹", "1", "10", "100", "10³"] {
+        assert!(
+            labels.iter().any(|(t, _)| t == decade),
+            "{decade}: {labels:?}"
+        );
+    }
+    for (text, size) in &labels {
+        assert!(*size >= 11.0, "{text} at {size} px");
+    }
+}
+
+/// Large values move their power of ten into the axis name instead of `500000.0`.
+#[test]
+fn large_linear_ticks_share_a_power_of_ten() {
+    let plot = Plot::new(Axis::linear("t (s)"), Axis::linear("y (counts)")).with_series(
+        Series::line("y", vec![0.0, 10.0, 20.0], vec![0.0, 250_000.0, 510_000.0]),
+    );
+    let svg = render_svg(&plot).unwrap();
+    let labels = crate::plot::svg::text_elements(&svg);
+    assert!(
+        labels.iter().any(|(t, _)| t == "y (10³ counts)"),
+        "{labels:?}"
+    );
+    assert!(labels.iter().any(|(t, _)| t == "500"), "{labels:?}");
+    assert!(!svg.contains("500000"));
+}
+
+/// The legend goes where the data are not: a line along the top puts it at the bottom.
+#[test]
+fn the_legend_avoids_the_data() {
+    let x: Vec<f64> = (0..100).map(f64::from).collect();
+    let top: Vec<f64> = x.iter().map(|_| 10.0).collect();
+    let mut low = vec![f64::NAN; 100];
+    low[0] = 0.0;
+    let plot = Plot::new(Axis::linear("x (s)"), Axis::linear("y (V)"))
+        .with_series(Series::line("a long legend entry", x.clone(), top))
+        .with_series(Series::line("", x, low).styled(Style::Points(Marker::Dot)));
+    let svg = render_svg(&plot).unwrap();
+    let legend_y = crate::plot::svg::text_elements_at(&svg)
+        .into_iter()
+        .find(|(t, _)| t == "a long legend entry")
+        .map(|(_, y)| y)
+        .unwrap();
+    assert!(
+        legend_y > plot.size.1 as f64 / 2.0,
+        "legend at y = {legend_y}"
+    );
+}
