@@ -95,21 +95,21 @@ fn friction_sentence(id: &Identification) -> String {
 }
 
 fn mode_sentence(id: &Identification) -> String {
-    match id.mode_model() {
-        Some(m) => {
-            let mode = m
-                .reading
-                .modes
-                .iter()
-                .find(|md| md.damping_ratio <= crate::identify::MODE_DAMPING_LIMIT)
-                .expect("a mode model has a lightly damped mode");
-            format!(
-                "The data show a structural mode: {} finds it at {:.2} Hz with damping ratio \
-                 {:.3}; a controller must not excite it, so designs are checked on that model \
-                 too.",
-                m.label, mode.natural_frequency_hz, mode.damping_ratio
-            )
-        }
+    // The mode model is chosen for such a mode (`select`); finding none here is read as no mode.
+    let found = id.mode_model().and_then(|m| {
+        m.reading
+            .modes
+            .iter()
+            .find(|md| md.damping_ratio <= crate::identify::MODE_DAMPING_LIMIT)
+            .map(|mode| (m, mode))
+    });
+    match found {
+        Some((m, mode)) => format!(
+            "The data show a structural mode: {} finds it at {:.2} Hz with damping ratio \
+             {:.3}; a controller must not excite it, so designs are checked on that model \
+             too.",
+            m.label, mode.natural_frequency_hz, mode.damping_ratio
+        ),
         None => "No physically sensible model finds a lightly damped mode (ζ ≤ 0.2): the data \
                  do not show a structural resonance."
             .into(),
