@@ -19,9 +19,13 @@
 //! NaN (NaN is kept by the clip) or is ±∞ (then peak |v| is ∞). A lane whose last v is not
 //! finite, whose peak |v| passes the bound, or whose Σe² is not below ((bound − max|r|)/2)²,
 //! *may* have been stopped by the single-run kernel (if no sample had |e| ≥ (bound − max|r|)/2
-//! then every |y| ≤ |r| + |e| < bound); such a lane is re-run alone by the direct simulator, so
-//! its outcome (and the sample where it diverged) is the single-run answer. Stable candidates
-//! never take that path.
+//! then every |y| ≤ |r| + |e| < bound). Such suspects are gathered into lane groups of their own
+//! and run again with a sink that notes, lane by lane, the first sample where the single run's
+//! stop test (|y| beyond the bound or |v| beyond its bound, NaN included) holds: a lane that
+//! stops there gets the single run's divergence at that sample, one that never stops the figures
+//! of every kind, as the single run gives them. Stable candidates never take that path. (Re-running
+//! each suspect alone by the single-run simulator gave the same answers at about five times the
+//! cost: in the tuner's box about one candidate in eleven diverges.)
 //!
 //! **Speed.** The plant order and the controller's length are compile-time constants (plant
 //! orders 1 to 4, controllers of order 0 to 2); other orders fall back to the single run per
@@ -66,6 +70,7 @@ use crate::simulate::linear::{FixedForm, FixedPlant, with_fixed_orders};
 use crate::simulate::metrics::{
     Accumulators, AllMetrics, LoopMetrics, MetricSet, RmsAndPeak, SearchMetrics, chatter_from_sum,
 };
+use crate::simulate::single::within;
 use crate::simulate::{LoopOptions, Outcome, Simulation};
 
 /// Candidates per lane group: 24 doubles are three AVX-512 registers (six AVX2, twelve SSE2),
@@ -247,47 +252,126 @@ impl BatchEvaluator {
 
     fn evaluate_rows(&self, rows: &[f64], figures: Figures, out: &mut [CandidateScore]) {
         let p = self.kind.parameter_names().len();
-        for (group, scores) in rows.chunks(LANES * p).zip(out.chunks_mut(LANES)) {
+        let mut suspects = Vec::new();
+        for (g, (group, scores)) in rows
+            .chunks(LANES * p)
+            .zip(out.chunks_mut(LANES))
+            .enumerate()
+        {
+            let first = g * LANES;
             match figures {
-                Figures::RmsAndPeak => self.evaluate_group::<RmsAndPeak>(group, scores),
-                Figures::Search => self.evaluate_group::<SearchMetrics>(group, scores),
-                Figures::All => self.evaluate_group::<AllMetrics>(group, scores),
+                Figures::RmsAndPeak => {
+                    self.evaluate_group::<RmsAndPeak>(group, first, scores, &mut suspects)
+                }
+                Figures::Search => {
+                    self.evaluate_group::<SearchMetrics>(group, first, scores, &mut suspects)
+                }
+                Figures::All => {
+                    self.evaluate_group::<AllMetrics>(group, first, scores, &mut suspects)
+                }
             }
+        }
+        for group in suspects.chunks(LANES) {
+            self.rerun_suspects(rows, group, out);
         }
     }
 
-    /// One lane group (up to `LANES` candidates; a short group is padded with its first row).
-    fn evaluate_group<M: MetricSet>(&self, rows: &[f64], out: &mut [CandidateScore]) {
+    /// The lanes of up to `LANES` rows (a short group is padded with its first row).
+    fn lane_parameters(
+        &self,
+        row: impl Fn(usize) -> usize,
+        count: usize,
+        rows: &[f64],
+    ) -> [Lanes; 4] {
         let p = self.kind.parameter_names().len();
-        let count = rows.len() / p;
         let mut params = [Lanes::splat(0.0); 4];
         for (j, lane) in params.iter_mut().enumerate().take(p) {
-            *lane = Lanes(std::array::from_fn(|i| rows[(i.min(count - 1)) * p + j]));
+            *lane = Lanes(std::array::from_fn(|i| rows[row(i.min(count - 1)) * p + j]));
         }
+        params
+    }
+
+    /// The lanes' controllers around the plant on the reference (`None` for orders without a
+    /// specialized kernel).
+    fn run_lanes<M: MetricSet, S: Sink<Lanes>>(
+        &self,
+        params: &[Lanes; 4],
+        sink: &mut S,
+    ) -> GroupResult {
+        let p = self.kind.parameter_names().len();
         let (f_q, c_q, len) = lag_coefficients(self.kind, &params[..p]);
-        let result = run_group::<M>(
+        run_group::<M, S>(
             self.instruction_set,
             (&self.plant_a, &self.plant_b),
             (&f_q, &c_q, len),
             &self.reference,
             self.options.command_limit_v,
-        );
+            sink,
+        )
+    }
+
+    /// One lane group (up to `LANES` candidates, rows `first`… of the task); the candidates
+    /// that may have diverged go to `suspects` (module doc).
+    fn evaluate_group<M: MetricSet>(
+        &self,
+        rows: &[f64],
+        first: usize,
+        out: &mut [CandidateScore],
+        suspects: &mut Vec<usize>,
+    ) {
+        let p = self.kind.parameter_names().len();
+        let count = rows.len() / p;
+        let params = self.lane_parameters(|i| i, count, rows);
+        let mut sink = LastSink {
+            last_v: Lanes::splat(0.0),
+        };
+        let Some(acc) = self.run_lanes::<M, _>(&params, &mut sink) else {
+            for (i, score) in out.iter_mut().enumerate().take(count) {
+                *score = self.single_run(&rows[i * p..(i + 1) * p]);
+            }
+            return;
+        };
         let n = self.reference.len();
         for (i, score) in out.iter_mut().enumerate().take(count) {
-            let clean = result.as_ref().is_some_and(|(acc, last_v)| {
-                last_v.0[i].is_finite()
-                    && acc.max_abs_v.0[i] <= self.options.divergence_bound_v
-                    && acc.sum_sq_error.0[i] < self.suspect_sum_sq
-            });
-            match (&result, clean) {
+            let clean = sink.last_v.0[i].is_finite()
+                && acc.max_abs_v.0[i] <= self.options.divergence_bound_v
+                && acc.sum_sq_error.0[i] < self.suspect_sum_sq;
+            if clean {
                 // Written field by field in place: a whole new score staged on the stack and
                 // copied costs a store-forwarding stall per candidate.
-                (Some((acc, _)), true) => {
-                    score.outcome = Outcome::Completed;
-                    score.metrics = Some(lane_metrics(acc, i, n));
-                }
-                _ => *score = self.single_run(&rows[i * p..(i + 1) * p]),
+                score.outcome = Outcome::Completed;
+                score.metrics = Some(lane_metrics(&acc, i, n));
+            } else {
+                suspects.push(first + i);
             }
+        }
+    }
+
+    /// Runs the suspect rows `which` (up to `LANES`, indices into the task's `rows` and `out`)
+    /// side by side with the single run's stop test lane by lane, and writes the single run's
+    /// answer for each (module doc).
+    fn rerun_suspects(&self, rows: &[f64], which: &[usize], out: &mut [CandidateScore]) {
+        let p = self.kind.parameter_names().len();
+        let params = self.lane_parameters(|i| which[i], which.len(), rows);
+        let mut sink = StopLanesSink {
+            first_stop: [usize::MAX; LANES],
+            bound: self.options.divergence_bound_counts,
+            bound_v: self.options.divergence_bound_v,
+        };
+        let acc = self.run_lanes::<AllMetrics, _>(&params, &mut sink);
+        let n = self.reference.len();
+        for (i, &row) in which.iter().enumerate() {
+            out[row] = match (&acc, sink.first_stop[i]) {
+                (Some(acc), usize::MAX) => CandidateScore {
+                    outcome: Outcome::Completed,
+                    metrics: Some(lane_metrics(acc, i, n)),
+                },
+                (Some(_), at_sample) => CandidateScore {
+                    outcome: Outcome::Diverged { at_sample },
+                    metrics: None,
+                },
+                (None, _) => self.single_run(&rows[row * p..(row + 1) * p]),
+            };
         }
     }
 
@@ -416,16 +500,37 @@ impl Sink<Lanes> for LastSink {
     }
 }
 
-type GroupResult = Option<(Accumulators<Lanes>, Lanes)>;
+/// The suspects' sink: never stops the lanes, but notes for each the first sample at which the
+/// single run's stop test holds (`usize::MAX`: none).
+struct StopLanesSink {
+    first_stop: [usize; LANES],
+    bound: f64,
+    bound_v: f64,
+}
+
+impl Sink<Lanes> for StopLanesSink {
+    #[inline(always)]
+    fn record(&mut self, k: usize, y: Lanes, _e: Lanes, v: Lanes, _u: Lanes) -> bool {
+        for (i, first) in self.first_stop.iter_mut().enumerate() {
+            if *first == usize::MAX && !within(y.0[i], v.0[i], self.bound, self.bound_v) {
+                *first = k;
+            }
+        }
+        false
+    }
+}
+
+type GroupResult = Option<Accumulators<Lanes>>;
 
 /// Runs one lane group through the specialized kernel for (plant order, controller length);
 /// `None` for orders without a specialization (the caller then runs each candidate alone).
-fn run_group<M: MetricSet>(
+fn run_group<M: MetricSet, S: Sink<Lanes>>(
     set: InstructionSet,
     (plant_a, plant_b): (&[f64], &[f64]),
     (f_q, c_q, len): (&[Lanes], &[Lanes], usize),
     reference: &[f64],
     limit: f64,
+    sink: &mut S,
 ) -> GroupResult {
     macro_rules! fixed {
         ($np:literal, $nc:literal) => {{
@@ -434,8 +539,8 @@ fn run_group<M: MetricSet>(
                 c: std::array::from_fn(|i| c_q[i]),
                 f: std::array::from_fn(|i| f_q[i]),
             };
-            Some(run_dispatched::<M, $np, $nc>(
-                set, &plant, &form, reference, limit,
+            Some(run_dispatched::<M, S, $np, $nc>(
+                set, &plant, &form, reference, limit, sink,
             ))
         }};
     }
@@ -444,61 +549,65 @@ fn run_group<M: MetricSet>(
 
 /// The kernel body shared by every instruction set.
 #[inline(always)]
-fn run_portable<M: MetricSet, const NP: usize, const NC: usize>(
+fn run_portable<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
     plant: &FixedPlant<NP>,
     form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
-) -> (Accumulators<Lanes>, Lanes) {
-    let mut sink = LastSink {
-        last_v: Lanes::splat(0.0),
-    };
-    let (acc, _) = run_from_rest::<Lanes, _, _, M, _>(plant, form, reference, limit, &mut sink);
-    (acc, sink.last_v)
+    sink: &mut S,
+) -> Accumulators<Lanes> {
+    run_from_rest::<Lanes, _, _, M, _>(plant, form, reference, limit, sink).0
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn run_avx512<M: MetricSet, const NP: usize, const NC: usize>(
+fn run_avx512<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
     plant: &FixedPlant<NP>,
     form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
-) -> (Accumulators<Lanes>, Lanes) {
-    run_portable::<M, NP, NC>(plant, form, reference, limit)
+    sink: &mut S,
+) -> Accumulators<Lanes> {
+    run_portable::<M, S, NP, NC>(plant, form, reference, limit, sink)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_avx2<M: MetricSet, const NP: usize, const NC: usize>(
+fn run_avx2<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
     plant: &FixedPlant<NP>,
     form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
-) -> (Accumulators<Lanes>, Lanes) {
-    run_portable::<M, NP, NC>(plant, form, reference, limit)
+    sink: &mut S,
+) -> Accumulators<Lanes> {
+    run_portable::<M, S, NP, NC>(plant, form, reference, limit, sink)
 }
 
 /// Calls the copy of the kernel compiled for the detected instruction set.
 #[allow(unsafe_code)]
-fn run_dispatched<M: MetricSet, const NP: usize, const NC: usize>(
+fn run_dispatched<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
     set: InstructionSet,
     plant: &FixedPlant<NP>,
     form: &FixedForm<Lanes, NC>,
     reference: &[f64],
     limit: f64,
-) -> (Accumulators<Lanes>, Lanes) {
+    sink: &mut S,
+) -> Accumulators<Lanes> {
     match set {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `run_avx512` is safe code compiled with AVX-512F instructions; calling it is
         // sound exactly when the processor has AVX-512F. `set` is AVX-512 only if
         // `available_instruction_sets` found it with `is_x86_feature_detected!("avx512f")`
         // (`instruction_set` and `with_instruction_set` both go through it).
-        InstructionSet::Avx512 => unsafe { run_avx512::<M, NP, NC>(plant, form, reference, limit) },
+        InstructionSet::Avx512 => unsafe {
+            run_avx512::<M, S, NP, NC>(plant, form, reference, limit, sink)
+        },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, with AVX2 detected by `is_x86_feature_detected!("avx2")`.
-        InstructionSet::Avx2 => unsafe { run_avx2::<M, NP, NC>(plant, form, reference, limit) },
-        _ => run_portable::<M, NP, NC>(plant, form, reference, limit),
+        InstructionSet::Avx2 => unsafe {
+            run_avx2::<M, S, NP, NC>(plant, form, reference, limit, sink)
+        },
+        _ => run_portable::<M, S, NP, NC>(plant, form, reference, limit, sink),
     }
 }
 

@@ -335,7 +335,7 @@ pub(crate) fn sample_times(n: usize, sample_time_s: f64) -> Vec<f64> {
 /// The divergence test of the module doc: |y| within its bound and |v| within its bound (NaN
 /// fails both).
 #[inline(always)]
-fn within(y: f64, v: f64, bound: f64, bound_v: f64) -> bool {
+pub(crate) fn within(y: f64, v: f64, bound: f64, bound_v: f64) -> bool {
     y.abs() <= bound && v.abs() <= bound_v
 }
 
