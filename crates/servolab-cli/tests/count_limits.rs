@@ -1,4 +1,4 @@
-//! Every count flag of `identify`, `data` and `bode` at its largest accepted value: no panic,
+//! Every count flag of `identify`, `data`, `bode` and the tuner at its largest accepted value: no panic,
 //! and a peak resident memory under 1 GB (issue 18). One above the largest is refused with
 //! exit 2 (the messages are checked in `limits.rs` and `identify.rs`).
 //!
@@ -98,6 +98,26 @@ fn identify_at_its_largest_order_and_sample_range() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// The tuner's global stage is drawn and kept in bounded chunks: 2²³ candidates (the limit) of
+/// the cheapest form, with the Latin hypercube, the one sampling drawn whole (8 bytes per
+/// candidate and parameter), stay far under 1 GB (it was 5.6 GB for 10⁸ grid points).
+#[test]
+fn tuner_at_its_largest_candidate_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    at_the_limit(&[
+        "design",
+        "p",
+        "--tune",
+        "--candidates",
+        "8388608",
+        "--sampling",
+        "lhs",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
 }
 
 #[test]

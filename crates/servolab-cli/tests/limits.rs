@@ -28,7 +28,7 @@ fn no_long_numbers(text: &str) {
 }
 
 #[test]
-fn candidate_counts_over_the_limit_are_refused_with_their_memory() {
+fn candidate_counts_over_the_limit_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let out_s = out.to_str().unwrap();
@@ -36,7 +36,6 @@ fn candidate_counts_over_the_limit_are_refused_with_their_memory() {
     for n in ["18446744073709551615", "1099511627776", "8388609"] {
         let err = refused(&["design", "lead", "--tune", "--candidates", n, "-o", out_s]);
         assert!(err.contains("over the limit of 8388608"), "{err}");
-        assert!(err.contains("64 bytes each, 537 MB at the limit"), "{err}");
         assert!(!out.exists(), "a refused design left {out_s}");
         let err = refused(&["run", "--candidates", n, "-o", out_s]);
         assert!(err.contains("over the limit of 8388608"), "{err}");

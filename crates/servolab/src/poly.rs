@@ -245,6 +245,34 @@ impl Polynomial {
             })
     }
 
+    /// Whether every root lies strictly inside the circle |z| < `radius`, by the Schur–Cohn
+    /// recursion (the Jury test) on p(radius · z): while |a₀| < |aₙ|, p has all its roots in the
+    /// unit disk exactly when (aₙ p(z) − a₀ zⁿ p(1/z))/z does, one degree lower. O(n²) operations
+    /// against an eigenvalue problem for [`Polynomial::roots`] (a test checks the two agree), for
+    /// callers that need only the answer. Constants and the zero polynomial have no roots (true);
+    /// non-finite coefficients give false.
+    pub fn roots_within(&self, radius: f64) -> bool {
+        let mut a: Vec<f64> = self
+            .ascending
+            .iter()
+            .scan(1.0, |power, &c| {
+                let scaled = c * *power;
+                *power *= radius;
+                Some(scaled)
+            })
+            .collect();
+        while a.len() > 1 {
+            let n = a.len() - 1;
+            let (a0, an) = (a[0], a[n]);
+            // Not |a₀| < |aₙ| (NaN included).
+            if a0.abs().partial_cmp(&an.abs()) != Some(std::cmp::Ordering::Less) {
+                return false;
+            }
+            a = (0..n).map(|k| an * a[k + 1] - a0 * a[n - 1 - k]).collect();
+        }
+        a.iter().all(|c| c.is_finite())
+    }
+
     /// All complex roots, counted with multiplicity (`degree()` of them).
     ///
     /// The zero polynomial and constants have no roots (an empty vector). Non-finite coefficients
@@ -427,6 +455,46 @@ mod tests {
         let z = Complex64::new(0.3, 0.7);
         let expected = (z - 0.5) * (z + 0.25) * (z - 2.0);
         assert!((p.eval_complex(z) - expected).norm() < 1e-15);
+    }
+
+    /// The Jury test agrees with the roots' largest magnitude (a second method) on random
+    /// polynomials of degree 1 to 7, away from the boundary, inside and outside radii 1 and 1.3.
+    #[test]
+    fn roots_within_agrees_with_the_roots() {
+        use rand_chacha::ChaCha8Rng;
+        use rand_chacha::rand_core::{Rng, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut uniform =
+            |lo: f64, hi: f64| lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let (mut inside, mut outside) = (0, 0);
+        for case in 0..4000 {
+            let degree = 1 + case % 7;
+            let p = if case % 2 == 0 {
+                let roots: Vec<f64> = (0..degree).map(|_| uniform(-1.3, 1.3)).collect();
+                Polynomial::from_real_roots(&roots)
+            } else {
+                let c: Vec<f64> = (0..=degree).map(|_| uniform(-1.0, 1.0)).collect();
+                Polynomial::from_descending(&c)
+            };
+            let largest = p
+                .roots()
+                .unwrap()
+                .iter()
+                .map(|r| r.norm())
+                .fold(0.0, f64::max);
+            for radius in [1.0, 1.3] {
+                if (largest / radius - 1.0).abs() < 1e-6 {
+                    continue;
+                }
+                assert_eq!(p.roots_within(radius), largest < radius, "{p:?} {largest}");
+                inside += usize::from(largest < radius);
+                outside += usize::from(largest >= radius);
+            }
+        }
+        assert!(inside > 500 && outside > 500, "{inside} {outside}");
+        assert!(Polynomial::from_descending(&[2.0]).roots_within(1.0));
+        assert!(!Polynomial::from_descending(&[1.0, -1.0]).roots_within(1.0));
+        assert!(!Polynomial::from_descending(&[1.0, f64::NAN]).roots_within(1.0));
     }
 
     #[test]

@@ -19,9 +19,11 @@
 //! 4. **Designs**: pole placement for every form in `design.forms` (P and PI as the brief's
 //!    counter-examples), automatic tuning for `design.tuned_forms`, each evaluated on the chosen
 //!    model (margins, Bode, step, root locus, the trajectory run: the *predicted* RMS). The tuned
-//!    forms go smallest first (PD, lead, PID, PIDlead); each tuner refines, besides its global
-//!    stage's best, the form's pole-placement design and the tuned designs of the forms it
-//!    contains ([`crate::controller::Controller::embed_in`], the integrator-cancelling zero at z = 1 − 10⁻⁴), so a
+//!    forms' global stages run at once; then each tuner refines, besides its global stage's best,
+//!    the form's pole-placement design and the tuned designs of the forms it contains, so the
+//!    refinements go in waves (PD; lead and PID; PIDlead) ([`stages::design_stage`]). A smaller
+//!    form's design is written in the larger form ([`crate::controller::Controller::embed_in`],
+//!    with the integrator-cancelling zero at z = 1 − 10⁻⁴), so a
 //!    PIDlead is no worse than the lead inside it (up to the tuner's gain back-off of a start).
 //! 5. **Lab**: every design on the virtual rig ([`crate::lab`]): the *measured* RMS. Only this
 //!    stage and the data stage see the rig; identification and design see data and models.

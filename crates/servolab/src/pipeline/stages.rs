@@ -8,7 +8,10 @@ use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory
 use crate::design::evaluate::evaluate_design;
 use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
 use crate::design::targets::PoleTarget;
-use crate::design::tune::{Constraints, Robustness, TuneOptions, TuneResult, score_design, tune};
+use crate::design::tune::{
+    Constraints, Exploration, Robustness, Silent, TuneOptions, TuneResult, explore, finish,
+    score_design, tune,
+};
 use crate::error::{Error, Result};
 use crate::export::controller_files::DesignMethod;
 use crate::feedback::Loop;
@@ -84,9 +87,8 @@ pub struct DesignStage {
     pub failures: Vec<DesignFailure>,
 }
 
-/// Pole placement for every configured form, then tuning of the tuned forms smallest first (so
-/// each can start from the tuned designs of the forms it contains, [`Controller::embed_in`]),
-/// then the submitted design of each form marked.
+/// Pole placement for every configured form, then the tuned forms ([`tune_forms`]), then the
+/// submitted design of each form marked.
 ///
 /// # Errors
 /// A design that fails for another reason than an infeasible tuning.
@@ -102,17 +104,7 @@ pub fn design_stage(
     }
     let mut to_tune: Vec<ControllerKind> = config.design.forms.clone();
     to_tune.retain(|k| config.design.tuned_forms.contains(k));
-    to_tune.sort_by_key(|k| nesting_rank(*k));
-    let mut tuned: Vec<(
-        ControllerKind,
-        std::result::Result<DesignOutcome, DesignFailure>,
-    )> = Vec::new();
-    for kind in to_tune {
-        progress.stage(&format!("design: {kind} tuned"));
-        let starts = warm_starts(kind, &placed, &tuned);
-        let options = tune_options(config, kind, inputs, &starts)?;
-        tuned.push((kind, design_by_tuning(inputs, &options, progress)?));
-    }
+    let mut tuned = tune_forms(config, inputs, &placed, &to_tune, progress)?;
     let mut stage = DesignStage {
         designs: Vec::new(),
         failures: Vec::new(),
@@ -163,13 +155,106 @@ pub fn design_by_tuning(
     options: &TuneOptions,
     progress: &dyn Progress,
 ) -> Result<std::result::Result<DesignOutcome, DesignFailure>> {
-    match tune(
+    let result = tune(
         &inputs.models,
         inputs.reference,
         &inputs.loop_options,
         options,
         progress,
-    ) {
+    );
+    tuning_outcome(inputs, options, result)
+}
+
+/// A tuned design's outcome, or the failure of a form the tuner cannot satisfy.
+type Tuned = (
+    ControllerKind,
+    std::result::Result<DesignOutcome, DesignFailure>,
+);
+
+/// The tuned designs of `forms`, in nesting order. Every form's global stage runs at once
+/// ([`explore`]: it does not depend on other forms); then the refinements run in waves, each
+/// form after the forms it contains ([`contains`]), whose tuned designs it starts from
+/// ([`warm_starts`]), the forms of a wave at once: with the default forms, PD; then lead and PID;
+/// then PIDlead. The result is that of tuning them one by one in nesting order.
+fn tune_forms(
+    config: &RunConfig,
+    inputs: &DesignInputs<'_>,
+    placed: &[DesignOutcome],
+    forms: &[ControllerKind],
+    progress: &dyn Progress,
+) -> Result<Vec<Tuned>> {
+    use rayon::prelude::*;
+    let mut forms = forms.to_vec();
+    forms.sort_by_key(|k| nesting_rank(*k));
+    if forms.is_empty() {
+        return Ok(Vec::new());
+    }
+    progress.stage(&format!(
+        "design: global stage of {} tuned forms",
+        forms.len()
+    ));
+    let explored = forms
+        .par_iter()
+        .map(|&kind| {
+            let options = tune_options(config, kind, inputs, &[])?;
+            explore(
+                &inputs.models,
+                inputs.reference,
+                &inputs.loop_options,
+                &options,
+                &Silent,
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut pending: Vec<(ControllerKind, Exploration)> = forms.into_iter().zip(explored).collect();
+    let mut tuned: Vec<Tuned> = Vec::new();
+    while !pending.is_empty() {
+        let waiting: Vec<ControllerKind> = pending.iter().map(|(k, _)| *k).collect();
+        let (wave, rest): (Vec<_>, Vec<_>) = pending
+            .into_iter()
+            .partition(|(kind, _)| !waiting.iter().any(|&w| contains(*kind, w)));
+        let names: Vec<String> = wave.iter().map(|(k, _)| k.to_string()).collect();
+        progress.stage(&format!("design: {} tuned", names.join(", ")));
+        let done = wave
+            .into_par_iter()
+            .map(|(kind, exploration)| {
+                let starts = warm_starts(kind, placed, &tuned);
+                let options = tune_options(config, kind, inputs, &starts)?;
+                Ok((kind, finish_tuning(inputs, &options, exploration)?))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        tuned.extend(done);
+        tuned.sort_by_key(|(k, _)| nesting_rank(*k));
+        pending = rest;
+    }
+    Ok(tuned)
+}
+
+/// [`design_by_tuning`] from an [`Exploration`] of `options`.
+fn finish_tuning(
+    inputs: &DesignInputs<'_>,
+    options: &TuneOptions,
+    exploration: Exploration,
+) -> Result<std::result::Result<DesignOutcome, DesignFailure>> {
+    let result = finish(
+        &inputs.models,
+        inputs.reference,
+        &inputs.loop_options,
+        options,
+        exploration,
+        &Silent,
+    );
+    tuning_outcome(inputs, options, result)
+}
+
+/// A tuning's result as a design outcome, or a failure when the tuner could not satisfy the
+/// form.
+fn tuning_outcome(
+    inputs: &DesignInputs<'_>,
+    options: &TuneOptions,
+    result: Result<TuneResult>,
+) -> Result<std::result::Result<DesignOutcome, DesignFailure>> {
+    match result {
         Ok(result) => Ok(Ok(outcome_of_tuned(inputs, &result)?)),
         Err(e @ Error::NoFeasibleDesign { .. }) => Ok(Err(DesignFailure {
             kind: options.parameter_box.kind,
@@ -241,22 +326,30 @@ fn nesting_rank(kind: ControllerKind) -> u8 {
     }
 }
 
+/// Whether a controller of the form `small` is one of the form `big` (with some parameters at
+/// zero or cancelling: [`Controller::embed_in`]): P is in every form, PD in lead and PID, PI in
+/// PID, and every form in PIDlead.
+fn contains(big: ControllerKind, small: ControllerKind) -> bool {
+    use ControllerKind as K;
+    match (big, small) {
+        (K::P, _) => false,
+        (K::Pd | K::Pi, s) => s == K::P,
+        (K::Lead, s) => matches!(s, K::P | K::Pd),
+        (K::Pid, s) => matches!(s, K::P | K::Pd | K::Pi),
+        (K::PidLead, s) => s != K::PidLead,
+    }
+}
+
 /// The starts a tuner of `kind` refines besides its own best: the form's pole-placement design
-/// and the tuned designs of the forms it contains.
-fn warm_starts(
-    kind: ControllerKind,
-    placed: &[DesignOutcome],
-    tuned: &[(
-        ControllerKind,
-        std::result::Result<DesignOutcome, DesignFailure>,
-    )],
-) -> Vec<Controller> {
+/// and the tuned designs of the forms it contains ([`contains`]), in nesting order.
+fn warm_starts(kind: ControllerKind, placed: &[DesignOutcome], tuned: &[Tuned]) -> Vec<Controller> {
     let own = placed
         .iter()
         .find(|d| d.kind == kind)
         .map(|d| d.predicted.controller);
     let smaller = tuned
         .iter()
+        .filter(|(k, _)| contains(kind, *k))
         .filter_map(|(_, t)| t.as_ref().ok())
         .filter_map(|d| {
             d.predicted

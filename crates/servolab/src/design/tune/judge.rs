@@ -224,6 +224,17 @@ impl<'a> Judge<'a> {
 
     /// Every figure of one design over the model set.
     pub(crate) fn score(&self, controller: &Controller) -> Result<Score> {
+        self.score_given(controller, None)
+    }
+
+    /// [`Judge::score`], with the frequency figures on each model's grid already computed
+    /// ([`Judge::frequency_pass`]) when `on_grids` is given.
+    pub(crate) fn score_given(
+        &self,
+        controller: &Controller,
+        on_grids: Option<Vec<LoopFigures>>,
+    ) -> Result<Score> {
+        let mut on_grids = on_grids.map(Vec::into_iter);
         let mut rms = Vec::new();
         let (mut peak, mut chatter, mut completed) = (0.0f64, 0.0f64, true);
         let mut f = Vec::with_capacity(self.models.len());
@@ -238,7 +249,13 @@ impl<'a> Judge<'a> {
                 }
                 None => completed = false,
             }
-            f.push(grid.figures(controller, self.options.load_step_v, self.hold_samples)?);
+            let on_grid = on_grids.as_mut().and_then(Iterator::next);
+            f.push(grid.figures_given(
+                controller,
+                on_grid,
+                self.options.load_step_v,
+                self.hold_samples,
+            )?);
         }
         let max_of = |g: fn(&LoopFigures) -> f64| f.iter().map(g).fold(0.0, f64::max);
         let min_of = |g: fn(&LoopFigures) -> Option<f64>| f.iter().filter_map(g).reduce(f64::min);
@@ -268,16 +285,21 @@ impl<'a> Judge<'a> {
         Ok(score)
     }
 
-    /// Whether the frequency figures alone already miss a constraint on some model (the cheap
-    /// test the screening makes before the full [`Judge::score`]).
-    pub(crate) fn misses_in_frequency(&self, controller: &Controller) -> Result<bool> {
+    /// The frequency figures on each model's grid, or `None` when they alone already miss a
+    /// constraint on some model or the loop is surely unstable on one (the cheap tests the
+    /// screening makes before the full [`Judge::score_given`], which then reuses the figures).
+    pub(crate) fn frequency_pass(
+        &self,
+        controller: &Controller,
+    ) -> Result<Option<Vec<LoopFigures>>> {
         let c = &self.options.constraints;
         let (ms, mt) = (c.max_sensitivity_peak, c.max_complementary_sensitivity_peak);
         for grid in &self.grids {
-            if grid.peaks_exceed(controller, ms, mt)? {
-                return Ok(true);
+            if grid.peaks_exceed(controller, ms, mt)? || grid.surely_unstable(controller)? {
+                return Ok(None);
             }
         }
+        let mut figures = Vec::with_capacity(self.grids.len());
         for grid in &self.grids {
             let f = grid.frequency_figures(controller)?;
             let misses = f.sensitivity_peak > c.max_sensitivity_peak
@@ -287,10 +309,11 @@ impl<'a> Judge<'a> {
                 || f.phase_margin_deg
                     .is_some_and(|p| p < c.min_phase_margin_deg);
             if misses {
-                return Ok(true);
+                return Ok(None);
             }
+            figures.push(f);
         }
-        Ok(false)
+        Ok(Some(figures))
     }
 
     /// Whether every constraint but stability holds (the peak limit only `with_peak`).

@@ -108,9 +108,23 @@ impl ModelGrid {
 
     /// The figures of `controller` (module doc) for a load step of `load_step_v` during the
     /// last `hold_samples` samples.
+    #[cfg(test)]
     pub(crate) fn figures(
         &self,
         controller: &Controller,
+        load_step_v: f64,
+        hold_samples: usize,
+    ) -> Result<LoopFigures> {
+        self.figures_given(controller, None, load_step_v, hold_samples)
+    }
+
+    /// [`ModelGrid::figures`], with the frequency figures already computed by
+    /// [`ModelGrid::frequency_figures`] when `on_grid` is given (the same numbers, not computed
+    /// twice).
+    pub(crate) fn figures_given(
+        &self,
+        controller: &Controller,
+        on_grid: Option<LoopFigures>,
         load_step_v: f64,
         hold_samples: usize,
     ) -> Result<LoopFigures> {
@@ -121,7 +135,7 @@ impl ModelGrid {
             .iter()
             .map(|p| p.norm())
             .fold(0.0, f64::max);
-        let mut f = self.on_grid(&d);
+        let mut f = on_grid.unwrap_or_else(|| self.on_grid(&d));
         f.spectral_radius = radius;
         if load_step_v != 0.0 && hold_samples > 0 && radius < 1.0 {
             let to_output = self.model.feedback(&d)?;
@@ -135,6 +149,16 @@ impl ModelGrid {
     /// at zero): the cheap part of [`ModelGrid::figures`].
     pub(crate) fn frequency_figures(&self, controller: &Controller) -> Result<LoopFigures> {
         Ok(self.on_grid(&controller.transfer_function(self.t())?))
+    }
+
+    /// Whether the closed loop of `controller` surely has a pole outside the unit circle: one at
+    /// |z| ≥ 1 + 10⁻⁶ by the Jury test ([`crate::poly::Polynomial::roots_within`]), far enough
+    /// from the circle that rounding cannot put it inside, so such a design is unstable by the
+    /// spectral radius too (the cheap test the screening makes before the eigenvalues).
+    pub(crate) fn surely_unstable(&self, controller: &Controller) -> Result<bool> {
+        let d = controller.transfer_function(self.t())?;
+        let characteristic = Loop::of(&d, &self.model)?.characteristic_polynomial();
+        Ok(!characteristic.roots_within(1.0 + 1e-6))
     }
 
     /// Whether |S| or |T| of `controller` exceeds `max_s` or `max_t` at some grid point (the

@@ -28,10 +28,12 @@
 //! (Joe–Kuo direction numbers, a random digital shift per dimension from a seeded ChaCha
 //! generator; hand-written because the crates on offer stop at 2¹⁶ points or 32-bit floats, and
 //! checked against scipy's unscrambled points), a Latin hypercube, or a full grid
-//! ([`Sampling`]). The batch evaluator ([`crate::simulate::batch`]) runs them all on every model.
-//! The cheap figures (RMS, peak |v|, chatter, completion) rank them; the full score (poles,
-//! frequency figures, hold error) is checked in rank order (in parallel blocks, taken in order)
-//! until [`GLOBAL_STARTS`] pass.
+//! ([`Sampling`]). The batch evaluator ([`crate::simulate::batch`]) runs them all on every model,
+//! drawn and evaluated 65,536 at a time. The cheap figures (RMS, peak |v|, chatter, completion)
+//! rank them, and the 2¹⁸ that pass the cheap checks with the lowest cheap objective are kept
+//! (all of them in a search of up to 2¹⁸ candidates), so the search's memory does not grow with
+//! the candidate count ([`MAX_CANDIDATES`]); the full score (poles, frequency figures, hold error)
+//! is checked in rank order (in parallel blocks, taken in order) until [`GLOBAL_STARTS`] pass.
 //!
 //! **Local stage.** COBYLA (`cobyla`, derivative-free, bounded, with the constraints above as
 //! inequality constraints) refines the best feasible candidates of the global stage
@@ -198,7 +200,8 @@ pub struct TuneResult {
     pub options: TuneOptions,
 }
 
-/// Tunes a controller of `options.parameter_box.kind` (module doc).
+/// Tunes a controller of `options.parameter_box.kind` (module doc): [`explore`], then
+/// [`finish`].
 ///
 /// # Errors
 /// A bad box or candidate count, an empty model set, a start of another form or unstable on a
@@ -210,18 +213,96 @@ pub fn tune(
     options: &TuneOptions,
     progress: &dyn Progress,
 ) -> Result<TuneResult> {
-    let kind = options.parameter_box.kind;
+    let exploration = explore(models, reference, loop_options, options, progress)?;
+    finish(
+        models,
+        reference,
+        loop_options,
+        options,
+        exploration,
+        progress,
+    )
+}
+
+/// What the global stage of a tuning found: its screened candidates and the Pareto front. It
+/// does not depend on the given starts ([`TuneOptions::starts`]), so the tunings of several forms
+/// can explore at once and [`finish`] later, each after the forms whose designs it starts from
+/// (as `servolab run` does).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exploration {
+    /// The options explored with, without their starts.
+    options: TuneOptions,
+    /// The first feasible candidates by cheap rank ([`GLOBAL_STARTS`] at most), with scores.
+    screened: Vec<(Controller, Score)>,
+    candidates_evaluated: usize,
+    candidates_passing_cheap_checks: usize,
+    pareto_front: Vec<ParetoPoint>,
+}
+
+impl Exploration {
+    /// Candidates evaluated by the global stage.
+    pub fn candidates_evaluated(&self) -> usize {
+        self.candidates_evaluated
+    }
+}
+
+/// The global stage of [`tune`] (module doc): every candidate on every model, the screening of
+/// the ranked candidates by the full score, and the Pareto front. The given starts are not used.
+///
+/// # Errors
+/// A bad box or candidate count, an empty model set, a model or candidate that cannot be
+/// evaluated.
+pub fn explore(
+    models: &[TransferFunction<Discrete>],
+    reference: &[f64],
+    loop_options: &LoopOptions,
+    options: &TuneOptions,
+    progress: &dyn Progress,
+) -> Result<Exploration> {
     check_request(models, options)?;
     let judge = Judge::new(models, reference, loop_options, options)?;
-    let given = given_starts(&judge, options)?;
-    let p = kind.parameter_names().len();
-    let mut rows = sample_unit_cube(options.sampling, options.candidates.max(1), p, options.seed);
-    for u in rows.chunks_mut(p) {
-        options.parameter_box.map_in_place(u);
+    let global = judge.global_stage(progress)?;
+    let screened = judge.screen(&global.kept, GLOBAL_STARTS, progress)?;
+    let pareto_front = judge.pareto(&global.kept)?;
+    Ok(Exploration {
+        options: without_starts(options),
+        screened,
+        candidates_evaluated: global.evaluated,
+        candidates_passing_cheap_checks: global.passing,
+        pareto_front,
+    })
+}
+
+/// The local stage of [`tune`] after its [`explore`]: the given starts (backed off in gain when
+/// they miss a constraint by a hair) and the screened candidates refined by COBYLA; the best
+/// feasible design of both stages.
+///
+/// # Errors
+/// An exploration made with other options (besides the starts); a start of another form or
+/// unstable on a model; [`Error::NoFeasibleDesign`] when no candidate or start meets the
+/// constraints.
+pub fn finish(
+    models: &[TransferFunction<Discrete>],
+    reference: &[f64],
+    loop_options: &LoopOptions,
+    options: &TuneOptions,
+    exploration: Exploration,
+    progress: &dyn Progress,
+) -> Result<TuneResult> {
+    let kind = options.parameter_box.kind;
+    check_request(models, options)?;
+    if exploration.options != without_starts(options) {
+        return Err(Error::DesignFailed {
+            kind: kind.name().into(),
+            reason: "the global stage was explored with other options than the refinement's; \
+                     explore again with these options"
+                .into(),
+        });
     }
-    let cheap = judge.global_stage(&rows, progress)?;
-    let (passing, screened) = judge.screen(&cheap, &rows, GLOBAL_STARTS, progress)?;
-    let mut starts: Vec<(Controller, Score, f64)> = screened
+    let judge = Judge::new(models, reference, loop_options, options)?;
+    let given = given_starts(&judge, options)?;
+    let mut starts: Vec<(Controller, Score, f64)> = exploration
+        .screened
         .into_iter()
         .map(|(c, s)| (c, s, GLOBAL_START_STEP))
         .collect();
@@ -242,19 +323,26 @@ pub fn tune(
         });
     };
     let (best, local_evaluations) = refine_all(&judge, &starts, progress)?;
-    let pareto_front = judge.pareto(&cheap, &rows)?;
     Ok(TuneResult {
         kind,
         best: best.0,
         best_score: best.1,
         global_best,
         global_best_score,
-        candidates_evaluated: rows.len() / p,
-        candidates_passing_cheap_checks: passing,
+        candidates_evaluated: exploration.candidates_evaluated,
+        candidates_passing_cheap_checks: exploration.candidates_passing_cheap_checks,
         local_evaluations,
-        pareto_front,
+        pareto_front: exploration.pareto_front,
         options: options.clone(),
     })
+}
+
+/// `options` without its given starts (what an [`Exploration`] depends on).
+fn without_starts(options: &TuneOptions) -> TuneOptions {
+    TuneOptions {
+        starts: Vec::new(),
+        ..options.clone()
+    }
 }
 
 /// A checked box and candidate count, and a model set that is not empty.
@@ -340,23 +428,20 @@ fn refine_all(
     Ok((best, used))
 }
 
-/// Most global-stage candidates one tuning takes. The global stage evaluates the candidates on
-/// the models in chunks of 65 536 (the per-model figures are reused from chunk to chunk) but keeps
-/// every candidate's parameters (up to 4 × 8 bytes), its cheap figures (24 bytes) and its rank
-/// (8 bytes): [`BYTES_PER_CANDIDATE`] each, whatever the number of models, so the limit bounds
-/// the search at about 0.54 GB. 2²³ is 8 × the `design --tune` default.
+/// Most global-stage candidates one tuning takes. The global stage draws and evaluates them in
+/// chunks of 65,536 and keeps at most 2¹⁸ of them (64 bytes each), so its memory stays under
+/// about 70 MB with up to six models whatever the count; a Latin hypercube is drawn whole
+/// (8 bytes per candidate and parameter: 268 MB for a PIDlead at the limit). The limit bounds
+/// the time: 2²³ (8 × the `design --tune` default) takes a few seconds per model.
 pub const MAX_CANDIDATES: usize = 1 << 23;
 
-/// Memory the global stage keeps per candidate, bytes (see [`MAX_CANDIDATES`]).
-pub const BYTES_PER_CANDIDATE: u64 = 64;
-
-/// Refuses a candidate count above [`MAX_CANDIDATES`], naming the limit and its memory.
+/// Refuses a candidate count above [`MAX_CANDIDATES`], naming the limit.
 ///
 /// ```
 /// use servolab::design::tune::{check_candidates, MAX_CANDIDATES};
 /// assert!(check_candidates(MAX_CANDIDATES).is_ok());
 /// let err = check_candidates(usize::MAX).unwrap_err().to_string();
-/// assert!(err.contains("over the limit of 8388608") && err.contains("537 MB at the limit"), "{err}");
+/// assert!(err.contains("over the limit of 8388608"), "{err}");
 /// ```
 pub fn check_candidates(candidates: usize) -> Result<()> {
     if candidates > MAX_CANDIDATES {
@@ -364,7 +449,7 @@ pub fn check_candidates(candidates: usize) -> Result<()> {
             name: "candidates".into(),
             value: candidates as u64,
             limit: MAX_CANDIDATES as u64,
-            bytes_per_item: BYTES_PER_CANDIDATE,
+            bytes_per_item: 0,
         });
     }
     Ok(())

@@ -17,13 +17,12 @@ pub enum Sampling {
     Grid,
 }
 
-/// `count` points of the unit cube in `dims` dimensions, row-major.
+/// `count` points of the unit cube in `dims` dimensions, row-major (for [`Sampling::Grid`], the
+/// largest full grid of at most `count` points).
 pub fn sample_unit_cube(sampling: Sampling, count: usize, dims: usize, seed: u64) -> Vec<f64> {
-    match sampling {
-        Sampling::Sobol => sobol(count, dims, seed),
-        Sampling::LatinHypercube => latin_hypercube(count, dims, seed),
-        Sampling::Grid => grid(count, dims),
-    }
+    let mut stream = SampleStream::new(sampling, count, dims, seed);
+    let total = stream.total();
+    stream.next_chunk(total).unwrap_or_default()
 }
 
 /// Joe–Kuo (new-joe-kuo-6.21201) primitive polynomials and initial direction numbers for
@@ -64,38 +63,150 @@ fn direction_numbers(d: usize) -> [u32; 32] {
 }
 
 /// Unscrambled Sobol points as 32-bit integers (Gray-code order), `dims` ≤ 6.
+#[cfg(test)]
 fn sobol_bits(count: usize, dims: usize) -> Vec<u32> {
-    let dims = dims.min(6);
-    let v: Vec<[u32; 32]> = (0..dims).map(direction_numbers).collect();
-    let mut out = Vec::with_capacity(count * dims);
-    let mut x = vec![0u32; dims];
-    for n in 0..count {
-        if n > 0 {
-            let c = (n - 1).trailing_ones() as usize; // rightmost zero bit of n − 1
-            for d in 0..dims {
-                x[d] ^= v[d][c.min(31)];
-            }
-        }
-        out.extend_from_slice(&x);
+    let mut walk = SobolWalk::new(dims);
+    let mut out = Vec::with_capacity(count * walk.x.len());
+    for _ in 0..count {
+        out.extend_from_slice(walk.next_point());
     }
     out
 }
 
-fn sobol(count: usize, dims: usize, seed: u64) -> Vec<f64> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let shifts: Vec<u32> = (0..dims).map(|_| rng.next_u32()).collect();
-    let scale = 1.0 / 4_294_967_296.0;
-    sobol_bits(count, dims)
-        .chunks(dims.min(6))
-        .flat_map(|p| {
-            p.iter()
-                .zip(&shifts)
-                .map(|(&x, &s)| (f64::from(x ^ s) + 0.5) * scale)
-                .collect::<Vec<_>>()
-        })
-        .collect()
+/// The Sobol sequence point by point in Gray-code order: each point is the previous one with
+/// one direction number per dimension xor-ed in (at most 6 dimensions).
+#[derive(Debug, Clone)]
+struct SobolWalk {
+    v: Vec<[u32; 32]>,
+    x: Vec<u32>,
+    n: usize,
 }
 
+impl SobolWalk {
+    fn new(dims: usize) -> Self {
+        let dims = dims.min(6);
+        SobolWalk {
+            v: (0..dims).map(direction_numbers).collect(),
+            x: vec![0; dims],
+            n: 0,
+        }
+    }
+
+    /// The next point (the first is the origin).
+    fn next_point(&mut self) -> &[u32] {
+        if self.n > 0 {
+            let c = (self.n - 1).trailing_ones() as usize; // rightmost zero bit of n − 1
+            for (x, v) in self.x.iter_mut().zip(&self.v) {
+                *x ^= v[c.min(31)];
+            }
+        }
+        self.n += 1;
+        &self.x
+    }
+}
+
+#[cfg(test)]
+fn sobol(count: usize, dims: usize, seed: u64) -> Vec<f64> {
+    let mut stream = SampleStream::new(Sampling::Sobol, count, dims, seed);
+    stream.next_chunk(count).unwrap_or_default()
+}
+
+/// The points of [`sample_unit_cube`] chunk by chunk, so that a search over many candidates
+/// holds one chunk at a time. Sobol points follow from the previous point and grid points from
+/// their index, so a chunk costs only its own memory; a Latin hypercube's strata are one
+/// permutation of all the points per dimension, so it is drawn whole at the start
+/// (8 bytes per candidate and parameter).
+#[derive(Debug, Clone)]
+pub(crate) struct SampleStream {
+    dims: usize,
+    total: usize,
+    next: usize,
+    source: Source,
+}
+
+#[derive(Debug, Clone)]
+enum Source {
+    Sobol { walk: SobolWalk, shifts: Vec<u32> },
+    Drawn(Vec<f64>),
+    Grid { levels: usize },
+}
+
+impl SampleStream {
+    /// The stream of `sample_unit_cube(sampling, count, dims, seed)`.
+    pub(crate) fn new(sampling: Sampling, count: usize, dims: usize, seed: u64) -> Self {
+        let (total, source) = match sampling {
+            Sampling::Sobol => {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                let shifts: Vec<u32> = (0..dims).map(|_| rng.next_u32()).collect();
+                let walk = SobolWalk::new(dims);
+                (count, Source::Sobol { walk, shifts })
+            }
+            Sampling::LatinHypercube => (count, Source::Drawn(latin_hypercube(count, dims, seed))),
+            Sampling::Grid => {
+                let levels = grid_levels(count, dims);
+                (levels.pow(dims as u32), Source::Grid { levels })
+            }
+        };
+        SampleStream {
+            dims,
+            total,
+            next: 0,
+            source,
+        }
+    }
+
+    /// How many points the stream gives in all (for a grid, the largest full grid within the
+    /// count asked for).
+    pub(crate) fn total(&self) -> usize {
+        self.total
+    }
+
+    /// The next `max` points or fewer, row-major; `None` when all are given.
+    pub(crate) fn next_chunk(&mut self, max: usize) -> Option<Vec<f64>> {
+        let len = max.min(self.total - self.next);
+        if len == 0 {
+            return None;
+        }
+        let (start, dims) = (self.next, self.dims);
+        self.next += len;
+        let mut out = Vec::with_capacity(len * dims);
+        match &mut self.source {
+            Source::Sobol { walk, shifts } => {
+                let scale = 1.0 / 4_294_967_296.0;
+                for _ in 0..len {
+                    let p = walk.next_point();
+                    out.extend(
+                        p.iter()
+                            .zip(shifts.iter())
+                            .map(|(&x, &s)| (f64::from(x ^ s) + 0.5) * scale),
+                    );
+                }
+            }
+            Source::Drawn(all) => out.extend_from_slice(&all[start * dims..(start + len) * dims]),
+            Source::Grid { levels } => {
+                let levels = *levels;
+                let at = |i: usize| {
+                    if levels == 1 {
+                        0.5
+                    } else {
+                        i as f64 / (levels - 1) as f64
+                    }
+                };
+                for n in start..start + len {
+                    let mut rest = n;
+                    for _ in 0..dims {
+                        out.push(at(rest % levels));
+                        rest /= levels;
+                    }
+                }
+            }
+        }
+        Some(out)
+    }
+}
+
+/// A Latin hypercube of `count` points: per dimension a seeded shuffle of the strata, then one
+/// uniform point in each.
 fn latin_hypercube(count: usize, dims: usize, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
@@ -113,7 +224,8 @@ fn latin_hypercube(count: usize, dims: usize, seed: u64) -> Vec<f64> {
     out
 }
 
-fn grid(count: usize, dims: usize) -> Vec<f64> {
+/// Levels per parameter of the largest full grid of at most `count` points (at least 1).
+fn grid_levels(count: usize, dims: usize) -> usize {
     let mut levels = (count as f64).powf(1.0 / dims as f64).floor() as usize;
     while (levels + 1)
         .checked_pow(dims as u32)
@@ -121,24 +233,14 @@ fn grid(count: usize, dims: usize) -> Vec<f64> {
     {
         levels += 1;
     }
-    let levels = levels.max(1);
-    let total = levels.pow(dims as u32);
-    let at = |i: usize| {
-        if levels == 1 {
-            0.5
-        } else {
-            i as f64 / (levels - 1) as f64
-        }
-    };
-    let mut out = Vec::with_capacity(total * dims);
-    for n in 0..total {
-        let mut rest = n;
-        for _ in 0..dims {
-            out.push(at(rest % levels));
-            rest /= levels;
-        }
-    }
-    out
+    levels.max(1)
+}
+
+#[cfg(test)]
+fn grid(count: usize, dims: usize) -> Vec<f64> {
+    let mut stream = SampleStream::new(Sampling::Grid, count, dims, 0);
+    let total = stream.total();
+    stream.next_chunk(total).unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 use rayon::prelude::*;
 
 use super::judge::{Judge, Score};
+use super::sampling::SampleStream;
 use super::space::controller_from;
 use super::{ParetoPoint, Progress, Stage};
 use crate::controller::Controller;
@@ -16,94 +17,149 @@ const PARETO_BLOCK: usize = 64;
 /// Ranked candidates checked in parallel at a time by the screening.
 const SCREENING_BLOCK: usize = 32;
 
-/// Candidates the batch evaluator takes at a time.
+/// Candidates drawn and evaluated at a time.
 pub(crate) const CHUNK: usize = 65_536;
 
-/// The cheap figures of one global candidate.
+/// Most global candidates kept for the screening and the Pareto front: those of lowest cheap
+/// objective among the ones that pass the cheap checks (ties by index). With the chunks, it
+/// bounds the global stage's memory whatever the candidate count (module doc of
+/// [`super::MAX_CANDIDATES`]); a search of at most this many candidates keeps them all.
+pub(crate) const KEPT: usize = 1 << 18;
+
+/// The cheap figures of one global candidate that completed on every model within the chatter
+/// bound.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Cheap {
     /// Worst-case or mean RMS over the models, counts.
     pub(crate) objective: f64,
     pub(crate) peak_v: f64,
-    /// Completed on every model within the chatter bound.
-    pub(crate) passes: bool,
+}
+
+/// A global candidate kept: its index in the sequence, its parameters and cheap figures.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Kept {
+    index: usize,
+    row: [f64; 4],
+    cheap: Cheap,
+}
+
+/// What the global stage leaves for the screening and the front.
+#[derive(Debug, Clone)]
+pub(crate) struct GlobalStage {
+    /// Candidates evaluated.
+    pub(crate) evaluated: usize,
+    /// Of those, how many pass the cheap checks within the peak limit.
+    pub(crate) passing: usize,
+    /// The candidates kept ([`KEPT`]), in no particular order.
+    pub(crate) kept: Vec<Kept>,
+}
+
+/// Keeps the [`KEPT`] candidates of lowest cheap objective (ties by index).
+fn keep_best(kept: &mut Vec<Kept>) {
+    if kept.len() > KEPT {
+        kept.select_nth_unstable_by(KEPT, by_objective);
+        kept.truncate(KEPT);
+    }
+}
+
+fn by_objective(a: &Kept, b: &Kept) -> std::cmp::Ordering {
+    a.cheap
+        .objective
+        .total_cmp(&b.cheap.objective)
+        .then(a.index.cmp(&b.index))
 }
 
 impl Judge<'_> {
-    /// The batch evaluator over every model, in chunks (for progress).
-    pub(crate) fn global_stage(&self, rows: &[f64], progress: &dyn Progress) -> Result<Vec<Cheap>> {
-        let kind = self.options.parameter_box.kind;
+    /// The batch evaluator over every model, chunk by chunk as the candidates are drawn (so the
+    /// memory is that of one chunk and the kept candidates, whatever the count).
+    pub(crate) fn global_stage(&self, progress: &dyn Progress) -> Result<GlobalStage> {
+        let options = self.options;
+        let kind = options.parameter_box.kind;
         let p = kind.parameter_names().len();
         let batches = self
             .models
             .iter()
             .map(|m| BatchEvaluator::new(m, kind, self.reference, self.loop_options))
             .collect::<Result<Vec<_>>>()?;
-        let count = rows.len() / p;
-        let mut out = Vec::with_capacity(count);
+        let mut stream =
+            SampleStream::new(options.sampling, options.candidates.max(1), p, options.seed);
+        let count = stream.total();
         progress.begin(Stage::Global, count as u64);
         // One output vector per model, reused from chunk to chunk.
         let mut scores = vec![Vec::new(); batches.len()];
-        let max_chatter = self.options.constraints.max_chatter_v;
-        for chunk in rows.chunks(p * CHUNK) {
-            for (batch, out) in batches.iter().zip(scores.iter_mut()) {
-                batch.evaluate_into(chunk, Figures::Search, out)?;
+        let (max_chatter, limit) = (
+            options.constraints.max_chatter_v,
+            options.constraints.max_peak_command_v,
+        );
+        let mut stage = GlobalStage {
+            evaluated: count,
+            passing: 0,
+            kept: Vec::new(),
+        };
+        let mut first = 0;
+        while let Some(mut chunk) = stream.next_chunk(CHUNK) {
+            for u in chunk.chunks_mut(p) {
+                options.parameter_box.map_in_place(u);
             }
-            for i in 0..chunk.len() / p {
+            for (batch, out) in batches.iter().zip(scores.iter_mut()) {
+                batch.evaluate_into(&chunk, Figures::Search, out)?;
+            }
+            for (i, values) in chunk.chunks(p).enumerate() {
                 let metrics: Option<Vec<_>> = scores.iter().map(|s| s[i].metrics).collect();
-                out.push(match metrics {
-                    Some(m) => Cheap {
-                        objective: self.combine(m.iter().map(|m| m.rms_error_counts)),
-                        peak_v: m.iter().map(|m| m.peak_command_v).fold(0.0, f64::max),
-                        passes: m.iter().all(|m| m.chatter_v <= max_chatter),
-                    },
-                    None => Cheap {
-                        objective: f64::INFINITY,
-                        peak_v: f64::INFINITY,
-                        passes: false,
-                    },
+                let Some(m) = metrics.filter(|m| m.iter().all(|m| m.chatter_v <= max_chatter))
+                else {
+                    continue;
+                };
+                let cheap = Cheap {
+                    objective: self.combine(m.iter().map(|m| m.rms_error_counts)),
+                    peak_v: m.iter().map(|m| m.peak_command_v).fold(0.0, f64::max),
+                };
+                stage.passing += usize::from(cheap.peak_v <= limit);
+                let mut row = [0.0; 4];
+                row[..p].copy_from_slice(values);
+                stage.kept.push(Kept {
+                    index: first + i,
+                    row,
+                    cheap,
                 });
             }
+            if stage.kept.len() >= 2 * KEPT {
+                keep_best(&mut stage.kept);
+            }
+            first += chunk.len() / p;
             progress.advance((chunk.len() / p) as u64);
         }
+        keep_best(&mut stage.kept);
         progress.end();
-        Ok(out)
+        Ok(stage)
     }
 
-    /// The candidates that pass the cheap checks within the peak limit, by cheap objective
-    /// (ties by index), and the first `wanted` of them that are feasible by the full score.
-    /// Blocks are checked in parallel and taken in order: the result is that of the serial loop.
+    /// The kept candidates within the peak limit, by cheap objective (ties by index), and the
+    /// first `wanted` of them that are feasible by the full score. Blocks are checked in
+    /// parallel and taken in order: the result is that of the serial loop.
     pub(crate) fn screen(
         &self,
-        cheap: &[Cheap],
-        rows: &[f64],
+        kept: &[Kept],
         wanted: usize,
         progress: &dyn Progress,
-    ) -> Result<(usize, Vec<(Controller, Score)>)> {
+    ) -> Result<Vec<(Controller, Score)>> {
         let kind = self.options.parameter_box.kind;
         let p = kind.parameter_names().len();
         let limit = self.options.constraints.max_peak_command_v;
-        let mut ranked: Vec<usize> = (0..cheap.len())
-            .filter(|&i| cheap[i].passes && cheap[i].peak_v <= limit)
-            .collect();
-        ranked.sort_by(|&i, &j| {
-            cheap[i]
-                .objective
-                .total_cmp(&cheap[j].objective)
-                .then(i.cmp(&j))
-        });
+        let mut ranked: Vec<&Kept> = kept.iter().filter(|k| k.cheap.peak_v <= limit).collect();
+        ranked.sort_by(|a, b| by_objective(a, b));
         progress.begin(Stage::Screening, ranked.len() as u64);
         let mut found = Vec::new();
         'screen: for block in ranked.chunks(SCREENING_BLOCK) {
             let scored = block
                 .par_iter()
-                .map(|&i| {
-                    let c = controller_from(kind, &rows[i * p..(i + 1) * p])?;
+                .map(|k| {
+                    let c = controller_from(kind, &k.row[..p])?;
                     progress.advance(1);
-                    if self.misses_in_frequency(&c)? {
+                    let Some(on_grids) = self.frequency_pass(&c)? else {
                         return Ok(None);
-                    }
-                    Ok(Some((c, self.score(&c)?)))
+                    };
+                    Ok(Some((c, self.score_given(&c, Some(on_grids))?)))
                 })
                 .collect::<Result<Vec<_>>>()?;
             for (c, s) in scored.into_iter().flatten() {
@@ -116,20 +172,21 @@ impl Judge<'_> {
             }
         }
         progress.end();
-        Ok((ranked.len(), found))
+        Ok(found)
     }
 
-    /// The RMS-versus-peak front of the candidates that pass every check but the peak limit,
-    /// each point verified by the full score.
-    pub(crate) fn pareto(&self, cheap: &[Cheap], rows: &[f64]) -> Result<Vec<ParetoPoint>> {
+    /// The RMS-versus-peak front of the kept candidates (all that pass the cheap checks, up to
+    /// [`KEPT`]), each point verified by the full score: every check but the peak limit.
+    pub(crate) fn pareto(&self, kept: &[Kept]) -> Result<Vec<ParetoPoint>> {
         let kind = self.options.parameter_box.kind;
         let p = kind.parameter_names().len();
-        let mut order: Vec<usize> = (0..cheap.len()).filter(|&i| cheap[i].passes).collect();
-        order.sort_by(|&i, &j| {
-            cheap[i]
+        let mut order: Vec<&Kept> = kept.iter().collect();
+        order.sort_by(|a, b| {
+            a.cheap
                 .peak_v
-                .total_cmp(&cheap[j].peak_v)
-                .then(cheap[i].objective.total_cmp(&cheap[j].objective))
+                .total_cmp(&b.cheap.peak_v)
+                .then(a.cheap.objective.total_cmp(&b.cheap.objective))
+                .then(a.index.cmp(&b.index))
         });
         // In order of increasing peak, a candidate is on the verified front exactly when its RMS
         // is below that of every verified candidate with a lower peak: one pass, verifying only
@@ -141,28 +198,28 @@ impl Judge<'_> {
         for block in order.chunks(PARETO_BLOCK) {
             let verified = block
                 .par_iter()
-                .map(|&i| {
-                    if cheap[i].objective >= best_rms {
+                .map(|k| {
+                    if k.cheap.objective >= best_rms {
                         return Ok(None);
                     }
-                    let c = controller_from(kind, &rows[i * p..(i + 1) * p])?;
-                    if self.misses_in_frequency(&c)? {
+                    let c = controller_from(kind, &k.row[..p])?;
+                    let Some(on_grids) = self.frequency_pass(&c)? else {
                         return Ok(None);
-                    }
-                    let s = self.score(&c)?;
+                    };
+                    let s = self.score_given(&c, Some(on_grids))?;
                     let ok = s.spectral_radius < 1.0 && self.bindings_hold(&s, false);
                     Ok(ok.then_some(c))
                 })
                 .collect::<Result<Vec<_>>>()?;
-            for (&i, c) in block.iter().zip(verified) {
+            for (k, c) in block.iter().zip(verified) {
                 if let Some(c) = c
-                    && cheap[i].objective < best_rms
+                    && k.cheap.objective < best_rms
                 {
-                    best_rms = cheap[i].objective;
+                    best_rms = k.cheap.objective;
                     points.push(ParetoPoint {
                         controller: c,
-                        rms_error_counts: cheap[i].objective,
-                        peak_command_v: cheap[i].peak_v,
+                        rms_error_counts: k.cheap.objective,
+                        peak_command_v: k.cheap.peak_v,
                     });
                 }
             }
