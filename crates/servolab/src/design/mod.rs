@@ -14,11 +14,13 @@
 //! | evaluation of one design | [`evaluate`] | [`evaluate::evaluate_design`] |
 //! | automatic tuning | [`tune`] | [`tune::tune`] |
 //! | verdicts on a run (beam never moves, hold error) | [`verdict`] | [`verdict::beam_never_moves`] |
+//! | the specifications a design misses | [`specs`] | [`specs::missed_specs`] |
 
 pub mod analytic;
 pub mod bandwidth;
 pub mod evaluate;
 pub mod root_locus;
+pub mod specs;
 pub mod stated_time;
 pub mod targets;
 pub mod tune;

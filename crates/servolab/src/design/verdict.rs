@@ -37,8 +37,20 @@ pub fn reference_rms_counts(reference: &[f64]) -> f64 {
 /// assert!(!beam_never_moves(&moving, &r));
 /// ```
 pub fn beam_never_moves(metrics: &LoopMetrics, reference: &[f64]) -> bool {
-    let own = reference_rms_counts(reference);
-    own > 0.0 && (metrics.rms_error_counts - own).abs() <= NEVER_MOVES_TOLERANCE * own
+    rms_is_the_reference(metrics.rms_error_counts, reference_rms_counts(reference))
+}
+
+/// Whether an RMS error is within [`NEVER_MOVES_TOLERANCE`] of the reference's own RMS
+/// `reference_rms_counts` (positive): the test of [`beam_never_moves`].
+///
+/// ```
+/// use servolab::design::verdict::rms_is_the_reference;
+/// assert!(rms_is_the_reference(583.21, 583.21) && rms_is_the_reference(580.0, 583.21));
+/// assert!(!rms_is_the_reference(570.0, 583.21) && !rms_is_the_reference(0.0, 0.0));
+/// ```
+pub fn rms_is_the_reference(rms_error_counts: f64, reference_rms_counts: f64) -> bool {
+    let own = reference_rms_counts;
+    own > 0.0 && (rms_error_counts - own).abs() <= NEVER_MOVES_TOLERANCE * own
 }
 
 /// The mean |e| over the last `hold_s` seconds of a run (the final hold of the brief's

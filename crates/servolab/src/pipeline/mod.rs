@@ -47,9 +47,10 @@ use crate::design::analytic::AnalyticDesign;
 use crate::design::bandwidth::TrajectoryBandwidth;
 use crate::design::evaluate::DesignEvaluation;
 use crate::design::root_locus::RootLocus;
+use crate::design::specs::{MissedSpec, SpecFigures, SpecLimits, missed_specs};
 use crate::design::targets::{PoleTarget, ZPlaneGrid, default_z_plane_grid};
 use crate::design::tune::Progress as TuneProgress;
-use crate::design::verdict::hold_error_counts;
+use crate::design::verdict::{hold_error_counts, reference_rms_counts};
 use crate::error::{Error, Result};
 use crate::export::controller_files::{DesignFile, DesignMethod, MFile};
 use crate::export::model_file::{ModelFile, ModelSource};
@@ -127,6 +128,32 @@ pub struct DesignOutcome {
     pub score: Option<crate::design::tune::Score>,
     /// Why this design is or is not the submitted one of its form, in a sentence.
     pub choice: String,
+}
+
+impl DesignOutcome {
+    /// Every specification the design misses ([`crate::design::specs`]): stability, margins,
+    /// chatter and peak |v| on the chosen model, Ms over the model set, and the saturation and
+    /// the beam's travel on the rig (predicted when the design did not run on a rig).
+    pub fn missed_specs(&self, limits: &SpecLimits, reference: &[f64]) -> Vec<MissedSpec> {
+        let p = &self.predicted;
+        let run = self
+            .lab
+            .as_ref()
+            .map(|l| l.metrics)
+            .or(p.trajectory_run.metrics);
+        let figures = SpecFigures {
+            closed_loop_stable: Some(p.margins.closed_loop_stable),
+            gain_margin_db: p.margins.gain_margin.map(|g| g.gain_margin_db),
+            phase_margin_deg: p.margins.phase_margin.map(|m| m.phase_margin_deg),
+            sensitivity_peak: self.score.as_ref().map(|s| s.sensitivity_peak),
+            chatter_v: p.chatter_v,
+            saturated_fraction: run.map(|m| m.saturated_fraction),
+            peak_command_v: p.peak_command_v,
+            rms_and_reference_rms_counts: run
+                .map(|m| (m.rms_error_counts, reference_rms_counts(reference))),
+        };
+        missed_specs(&figures, limits)
+    }
 }
 
 /// A design that could not be made.
@@ -472,6 +499,8 @@ impl RunResult {
 
     /// The summary table, one row per design.
     pub fn summary(&self) -> Summary {
+        let limits = SpecLimits::from_constraints(&self.config.design.constraints);
+        let reference = &self.trajectory.position_counts;
         let rows = self
             .designs
             .iter()
@@ -503,13 +532,14 @@ impl RunResult {
                 binding_constraint: stages::binding_constraint(d, &self.config.design.constraints),
                 sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
                 hold_error_predicted_counts: d.score.as_ref().map(|s| s.hold_error_counts),
+                missed_specs: d.missed_specs(&limits, reference),
                 choice: d.choice.clone(),
             })
             .chain(
                 self.state_space
                     .designs
                     .iter()
-                    .map(state_space::summary_row),
+                    .map(|d| state_space::summary_row(d, &limits, reference)),
             )
             .collect();
         Summary {
@@ -642,6 +672,9 @@ pub struct SummaryRow {
     /// Largest |error| a Coulomb-sized load step leaves at the end of the hold over the model
     /// set (linear), counts.
     pub hold_error_predicted_counts: Option<f64>,
+    /// Every specification the design misses, with its figure and limit
+    /// ([`DesignOutcome::missed_specs`]; for a Part II design, on its runs).
+    pub missed_specs: Vec<MissedSpec>,
     /// Why the design is or is not the submitted one of its form.
     pub choice: String,
 }

@@ -7,6 +7,7 @@ use crate::design::analytic::{AnalyticDesign, design};
 use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
 use crate::design::evaluate::evaluate_design;
 use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
+use crate::design::specs::{SpecFigures, SpecLimits, missed_specs};
 use crate::design::targets::PoleTarget;
 use crate::design::tune::{Constraints, Robustness, TuneOptions, TuneResult, score_design, tune};
 use crate::error::{Error, Result};
@@ -392,8 +393,9 @@ fn mark_submitted(designs: &mut [DesignOutcome]) {
     }
 }
 
-/// Largest share of saturated samples on the rig for a design to be submitted.
-pub const MAX_LAB_SATURATED_FRACTION: f64 = 0.05;
+/// Largest share of saturated samples on the rig for a design to be submitted (the
+/// specification's, [`crate::design::specs::MAX_SATURATED_FRACTION`]).
+pub const MAX_LAB_SATURATED_FRACTION: f64 = crate::design::specs::MAX_SATURATED_FRACTION;
 
 /// Why `d` cannot be submitted on its rig run (`None`: it can): a missed specification over
 /// the model set, a saturated command, the bumpers.
@@ -402,10 +404,15 @@ fn rig_rejection(d: &DesignOutcome, c: &Constraints) -> Option<String> {
     if let Some(b) = binding_constraint(d, c).filter(|b| b.starts_with("misses")) {
         return Some(b);
     }
-    if lab.metrics.saturated_fraction > MAX_LAB_SATURATED_FRACTION {
+    let on_rig = SpecFigures {
+        saturated_fraction: Some(lab.metrics.saturated_fraction),
+        ..SpecFigures::default()
+    };
+    if let Some(m) = missed_specs(&on_rig, &SpecLimits::from_constraints(c)).first() {
         return Some(format!(
-            "saturates {:.1} % of samples on the rig (limit 5 %)",
-            100.0 * lab.metrics.saturated_fraction
+            "saturates {:.1} % of samples on the rig (limit {} %)",
+            100.0 * m.value,
+            100.0 * m.limit
         ));
     }
     lab.travel

@@ -33,8 +33,9 @@ use std::cell::RefCell;
 
 use serde::Serialize;
 
+use crate::design::specs::{SpecFigures, SpecLimits, missed_specs};
 use crate::design::targets::PoleTarget;
-use crate::design::verdict::hold_error_counts;
+use crate::design::verdict::{hold_error_counts, reference_rms_counts};
 use crate::error::{Error, Result};
 use crate::lab::evaluate::{EvaluationOptions, TravelCheck, evaluate_controller_on_rig};
 use crate::lab::rig::RigParameters;
@@ -315,8 +316,13 @@ pub fn design_for_run(
     state_space_stage(&inputs, &config.initials)
 }
 
-/// A Part II design as a row of `summary.json`.
-pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
+/// A Part II design as a row of `summary.json`; its missed specifications under `limits` on
+/// `reference`.
+pub fn summary_row(
+    d: &StateSpaceOutcome,
+    limits: &SpecLimits,
+    reference: &[f64],
+) -> super::SummaryRow {
     let mut parameters: Vec<(String, f64)> = d
         .gain
         .iter()
@@ -326,6 +332,20 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
     parameters.extend(d.integral_gain.map(|ki| ("Ki".to_string(), ki)));
     parameters.push(("Nbar".into(), d.nbar));
     let p = &d.predicted.metrics;
+    let closed_loop_stable = d
+        .closed_loop_poles
+        .iter()
+        .chain(&d.estimator_poles)
+        .all(|z| z.re.hypot(z.im) < 1.0);
+    let run = d.lab.as_ref().map_or(p, |l| &l.metrics);
+    let figures = SpecFigures {
+        closed_loop_stable: Some(closed_loop_stable),
+        chatter_v: Some(p.chatter_v),
+        saturated_fraction: Some(run.saturated_fraction),
+        peak_command_v: Some(p.peak_command_v),
+        rms_and_reference_rms_counts: Some((run.rms_error_counts, reference_rms_counts(reference))),
+        ..SpecFigures::default()
+    };
     super::SummaryRow {
         kind: super::DesignKind::StateSpace,
         method: crate::export::controller_files::DesignMethod::PolePlacement,
@@ -337,11 +357,7 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
         lab_peak_command_v: d.lab.as_ref().map(|l| l.metrics.peak_command_v),
         gain_margin_db: None,
         phase_margin_deg: None,
-        closed_loop_stable: d
-            .closed_loop_poles
-            .iter()
-            .chain(&d.estimator_poles)
-            .all(|z| z.re.hypot(z.im) < 1.0),
+        closed_loop_stable,
         lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
         lab_hold_error_counts: d
             .lab
@@ -351,6 +367,7 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
         binding_constraint: None,
         sensitivity_peak: None,
         hold_error_predicted_counts: None,
+        missed_specs: missed_specs(&figures, limits),
         choice: "a Part II design: every one is exported".into(),
         structure: Some(d.structure.clone()),
     }
