@@ -229,3 +229,81 @@ fn data_help_documents_the_csv_format() {
     );
     assert!(help.contains("-v7"), "{help}");
 }
+
+/// A long-format CSV of `names`, 40 samples each at T = 0.04 s, with values that need every bit
+/// (so a lossy write would show).
+fn experiments_csv(names: &[&str]) -> String {
+    let mut text = String::from("experiment,k,t_s,u_v,y_counts,sample_time_s\n");
+    for (j, name) in names.iter().enumerate() {
+        for k in 0..40 {
+            let u = 1.5 + 0.1 * ((k * (j + 3)) as f64).sin();
+            let y = (k * k) as f64 / 3.0 + j as f64;
+            text.push_str(&format!("{name},{k},{},{u},{y},0.04\n", k as f64 * 0.04));
+        }
+    }
+    text
+}
+
+/// `data convert --to mat` writes one or two experiments as the reader reads them: `T` and the
+/// four variables of each experiment, no others, and the read-back set equals the CSV's (read
+/// by the library's CSV reader, an independent path), bit for bit, compressed or not.
+#[test]
+fn convert_to_mat_writes_one_or_two_experiments_that_read_back() {
+    use servolab::data::csv::read_csv;
+    use servolab::data::mat::read_mat;
+    let dir = tempfile::tempdir().unwrap();
+    for (names, variables) in [
+        (&["step"][..], &["T", "ks", "ts", "us", "ys"][..]),
+        (
+            &["binary", "step"][..],
+            &["T", "kb", "ks", "tb", "ts", "ub", "us", "yb", "ys"][..],
+        ),
+    ] {
+        let csv = dir.path().join(format!("{}.csv", names.join("-")));
+        std::fs::write(&csv, experiments_csv(names)).unwrap();
+        let expected = read_csv(&std::fs::read(&csv).unwrap()).unwrap();
+        for compress in [false, true] {
+            let mat = dir
+                .path()
+                .join(format!("{}-{compress}.mat", names.join("-")));
+            let mut args = vec!["data", "convert", csv.to_str().unwrap(), "--to", "mat"];
+            args.extend(["-o", mat.to_str().unwrap()]);
+            if compress {
+                args.push("--compress");
+            }
+            let said = stdout_of(&args);
+            assert!(said.contains(&names.join(", ")), "{said}");
+            let file = read_mat(&std::fs::read(&mat).unwrap()).unwrap();
+            let written: Vec<&str> = file.variables.iter().map(|v| v.name.as_str()).collect();
+            assert_eq!(written, variables);
+            assert_eq!(file.to_experiment_set().unwrap(), expected, "{names:?}");
+            // And through the command that reads data: `data info` loads the experiments.
+            let info = stdout_of(&["data", "info", mat.to_str().unwrap()]);
+            assert!(
+                info.contains(&format!(
+                    "experiments: {} ({})",
+                    names.len(),
+                    names.join(", ")
+                )),
+                "{info}"
+            );
+        }
+    }
+    // An experiment without MAT names is refused, naming the fix, and nothing is written.
+    let other = dir.path().join("run1.csv");
+    std::fs::write(&other, experiments_csv(&["run1"])).unwrap();
+    let target = dir.path().join("run1.mat");
+    fails_with(
+        &[
+            "data",
+            "convert",
+            other.to_str().unwrap(),
+            "--to",
+            "mat",
+            "-o",
+            target.to_str().unwrap(),
+        ],
+        "rename it in the CSV's experiment column",
+    );
+    assert!(!target.exists());
+}

@@ -442,6 +442,20 @@ pub enum Error {
         reason: String,
     },
 
+    /// An experiment the MAT writer has no variable names for.
+    #[error(
+        "cannot write experiment '{name}' to a MAT-file: its variables are named by the \
+         experiment (binary: kb tb ub yb; normal: kn tn un yn; step: ks ts us ys), so it must be \
+         called binary, normal or step; rename it in the CSV's experiment column (the data has: \
+         {available})"
+    )]
+    MatExperimentName {
+        /// The experiment.
+        name: String,
+        /// The experiments of the set.
+        available: String,
+    },
+
     /// A variable the MAT writer cannot write.
     #[error("cannot write variable '{name}' to a MAT-file: {reason}")]
     InvalidMatVariable {

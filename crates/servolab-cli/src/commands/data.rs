@@ -196,8 +196,9 @@ fn convert(args: &DataConvertArgs) -> Result<()> {
             } else {
                 MatCompression::None
             };
-            write_seed_mat(&set, compression)
-                .context("a MAT-file holds the seed's experiments binary, normal and step")?
+            write_seed_mat(&set, compression).context(
+                "a MAT-file holds one to three of the brief's experiments binary, normal and step",
+            )?
         }
     };
     let output = output_path(args)?;

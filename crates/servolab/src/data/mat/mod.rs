@@ -4,7 +4,8 @@
 //! bytes into a [`MatFile`]: the numeric variables as f64 arrays with name, class and shape, and
 //! a [`SkippedVariable`] note for every variable it does not convert. [`MatFile::to_experiment_set`]
 //! maps the seed's 13 variables into the validated [`super::ExperimentSet`].
-//! [`write_seed_mat`] writes such a set back as those 13 variables.
+//! [`write_seed_mat`] writes such a set back as those variables (all 13 for the three
+//! experiments; `T` and the four of each experiment for one or two).
 //!
 //! ```
 //! use servolab::data::mat::{read_mat, write_seed_mat, MatCompression};

@@ -16,20 +16,42 @@ pub const SEED_VARIABLE_ORDER: [&str; 13] = [
 
 const MX_DOUBLE: u32 = 6;
 
-/// Writes `set` as the seed's 13 variables `T kb kn ks tb tn ts ub un us yb yn ys`: `T` a 1×1
-/// scalar, the others N×1 column vectors. The set must hold experiments named `binary`,
-/// `normal` and `step` ([`Error::MissingExperiment`] otherwise); others are not written.
+/// Writes `set` as the seed's variables: `T` a 1×1 scalar, then for each of its experiments
+/// `binary`, `normal` and `step` (one to three of them) the index, time, input and output as
+/// N×1 column vectors (`kb tb ub yb`, `kn tn un yn`, `ks ts us ys`), in MATLAB's `whos` order:
+/// what [`super::MatFile::to_experiment_set`] reads back as the same set. An experiment with
+/// another name has no variable names ([`Error::MatExperimentName`], nothing is written).
 ///
 /// ```
 /// use servolab::data::{Experiment, ExperimentSet};
-/// use servolab::data::mat::{write_seed_mat, MatCompression};
+/// use servolab::data::mat::{read_mat, write_seed_mat, MatCompression};
 /// let k: Vec<f64> = (0..10).map(f64::from).collect();
 /// let t: Vec<f64> = k.iter().map(|k| k * 0.04).collect();
-/// let only_step = Experiment::new("step", k, t, vec![1.5; 10], vec![0.0; 10], 0.04).unwrap();
-/// let set = ExperimentSet::new(0.04, vec![only_step]).unwrap();
-/// assert!(write_seed_mat(&set, MatCompression::None).is_err()); // no binary, no normal
+/// let step = Experiment::new("step", k.clone(), t.clone(), vec![1.5; 10], vec![0.0; 10], 0.04).unwrap();
+/// let set = ExperimentSet::new(0.04, vec![step]).unwrap();
+/// let file = read_mat(&write_seed_mat(&set, MatCompression::None).unwrap()).unwrap();
+/// assert_eq!(file.variables.len(), 5); // T ks ts us ys
+/// assert_eq!(file.to_experiment_set().unwrap(), set);
+/// let run1 = Experiment::new("run1", k, t, vec![1.5; 10], vec![0.0; 10], 0.04).unwrap();
+/// let other = ExperimentSet::new(0.04, vec![run1]).unwrap();
+/// assert!(write_seed_mat(&other, MatCompression::None).is_err()); // no MAT names for run1
 /// ```
 pub fn write_seed_mat(set: &ExperimentSet, compression: MatCompression) -> Result<Vec<u8>> {
+    if let Some(e) = set
+        .experiments()
+        .iter()
+        .find(|e| SEED_SETS.iter().all(|s| s.name != e.name()))
+    {
+        return Err(Error::MatExperimentName {
+            name: e.name().to_string(),
+            available: set
+                .experiments()
+                .iter()
+                .map(|e| e.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+    }
     let mut variables = Vec::with_capacity(SEED_VARIABLE_ORDER.len());
     variables.push(MatVariable::double(
         "T",
@@ -37,7 +59,9 @@ pub fn write_seed_mat(set: &ExperimentSet, compression: MatCompression) -> Resul
         vec![set.sample_time_s()],
     ));
     for s in &SEED_SETS {
-        let e = set.require(s.name)?;
+        let Some(e) = set.get(s.name) else {
+            continue;
+        };
         let n = e.len();
         for (name, values) in [
             (s.index, e.sample_index()),
