@@ -27,13 +27,13 @@ pub enum Command {
     #[command(subcommand)]
     Config(ConfigCommand),
     /// Grade a folder of controller files (<initials><type>.m) on the virtual rig, as the
-    /// instructor does: predicted RMS from each file against the measured RMS, peak |u|, and a
-    /// verdict.
+    /// instructor does: predicted RMS from each file against the lab RMS, peak |v|, a verdict
+    /// and every specification missed on the rig.
     Grade(GradeArgs),
     /// Print the reference trajectory (the brief's 126-point cubic reference by default).
     Trajectory(TrajectoryArgs),
-    /// Simulate a controller in the brief's closed loop and report RMS error, peak |u| and
-    /// saturation. With no arguments: the nominal model G1 = 6450/(s(s+0.4)) by ZOH at 25 Hz and
+    /// Simulate a controller in the brief's closed loop and report RMS error, peak |v|,
+    /// saturation, chatter, GM, PM and Ms, each missed specification flagged. With no arguments: the nominal model G1 = 6450/(s(s+0.4)) by ZOH at 25 Hz and
     /// a default lead.
     Simulate(SimulateArgs),
     /// Part II: a state-space design (pole placement or LQR, prediction / current / reduced
@@ -73,8 +73,8 @@ pub enum LabCommand {
     /// MAT-file, with the rig's parameters and the travel used in a sidecar JSON file beside
     /// it (data.mat -> data.rig.json), never in the data.
     Experiment(LabExperimentArgs),
-    /// Evaluate a controller on the rig over the reference trajectory: RMS error, peak |u|,
-    /// saturation, chatter, and whether the beam hit the bumpers.
+    /// Evaluate a controller on the rig over the reference trajectory: lab RMS, peak |v|,
+    /// saturation, chatter, whether the beam hit the bumpers, each missed specification flagged.
     Evaluate(LabEvaluateArgs),
     /// Print the rig's parameters as a TOML rig file (the defaults, or the rig that --rig,
     /// --vary and --seed give): every key with its unit in its name, ready to edit.
@@ -507,9 +507,10 @@ mapped to these by `identify --var` and `run --var` (e.g. --var ub=u1,yb=y1,tb=t
 configuration's [data.variables]. Experiments of more than 100 000 samples are refused (cut
 them to a part). Other variables are listed and ignored; char, struct, cell, sparse,
 complex and logical arrays are skipped with a note. MATLAB v7.3 (HDF5) files are not read:
-re-save them with save('data.mat', '-v7') or '-v6'. servolab writes MAT-files with those 13
-variables as double column vectors and T a scalar (uncompressed, readable back to MATLAB v6,
-or with --compress as MATLAB v7 does).
+re-save them with save('data.mat', '-v7') or '-v6'. servolab writes MAT-files with those
+variables (T and the four of each experiment there is, one to three: binary, normal, step) as
+double column vectors and T a scalar (uncompressed, readable back to MATLAB v6, or with
+--compress as MATLAB v7 does); an experiment with another name must be renamed first.
 
 CSV: one file for all experiments, one row per sample, with the header
     experiment,k,t_s,u_v,y_counts,sample_time_s
@@ -533,7 +534,8 @@ pub enum DataCommand {
     /// List a data file's variables (class, shape, storage, min/max/mean), what was skipped,
     /// and the experiments it loads as.
     Info(DataInfoArgs),
-    /// Convert a data file (MAT or CSV) to CSV or to a MAT-file of the seed's 13 variables.
+    /// Convert a data file (MAT or CSV) to CSV or to a MAT-file of the seed's variables (one to
+    /// three experiments: binary, normal, step).
     Convert(DataConvertArgs),
 }
 
@@ -549,7 +551,7 @@ pub struct DataInfoArgs {
 pub enum DataFileFormat {
     /// servolab's long-format CSV.
     Csv,
-    /// A MAT Level-5 file with the seed's 13 variables.
+    /// A MAT Level-5 file with the seed's variables (T and kb tb ub yb, … per experiment).
     Mat,
 }
 
@@ -582,7 +584,7 @@ orders 1..6, free and with the integrator imposed, refined by output error, and 
 recommended model -> the reference trajectory and its Fourier content (the suggested natural
 frequency) -> pole placement for P, PI, lead, PD, PID and PIDlead, and automatic tuning of lead,
 PD, PID and PIDlead -> predicted RMS on the model -> the same controllers on the virtual rig
-(measured RMS) -> files.
+(the lab RMS) -> files.
 
 With --data FILE the designs are not evaluated on the rig: it is not your hardware. Set
 [lab] evaluate = \"always\" in a --config file to evaluate them on a generic rig anyway; the

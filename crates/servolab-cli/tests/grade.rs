@@ -67,10 +67,7 @@ fn grade_reports_every_file_with_a_verdict() {
     assert_eq!(grades.len(), 5, "only the .m files are graded");
     assert_eq!(verdict("abclead.m"), "ok");
     let lead = grades.iter().find(|g| g["file"] == "abclead.m").unwrap();
-    assert_eq!(
-        lead["measured_rms_error_counts"].as_f64().unwrap(),
-        measured
-    );
+    assert_eq!(lead["lab_rms_error_counts"].as_f64().unwrap(), measured);
     assert_eq!(verdict("abdlead.m"), "worse than predicted");
     assert_eq!(verdict("abcpd.m"), "saturates");
     assert_eq!(verdict("abdp.m"), "hit the bumpers");

@@ -85,9 +85,10 @@ fn evaluate_reports_the_library_figures() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
+    // The lab RMS in the report's format, five significant digits.
     let rms = format!(
-        "RMS error   {:.4} counts",
-        expected.metrics.rms_error_counts
+        "lab RMS     {} counts",
+        servolab_report::format::number(expected.metrics.rms_error_counts, 5)
     );
     assert!(text.contains(&rms), "{text}");
     assert!(text.contains("inside the bumpers"), "{text}");

@@ -76,7 +76,12 @@ fn expected_files() -> Vec<PathBuf> {
 #[test]
 fn run_writes_every_output_and_agrees_with_the_library() {
     let a = tempfile::tempdir().unwrap();
-    let out = run_into(a.path(), &[]);
+    // Not quiet: the printed table is checked against the library below.
+    let out = servolab()
+        .args(["run", "--candidates", CANDIDATES, "-o"])
+        .arg(a.path())
+        .output()
+        .unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -146,6 +151,7 @@ fn run_writes_every_output_and_agrees_with_the_library() {
             "{name}: {rms} vs {stated}"
         );
     }
+    check_table(&String::from_utf8(out.stdout).unwrap(), &library);
     check_report(
         &std::fs::read_to_string(a.path().join("report.html")).unwrap(),
         &library,
@@ -168,6 +174,87 @@ fn run_writes_every_output_and_agrees_with_the_library() {
             f.relative_path.display()
         );
     }
+}
+
+/// The printed table: one row per design of `summary.json`, parameters and figures in the
+/// report's engineering format (read back to the library's values within the digits printed),
+/// each missed specification under its row, and each Part II row named as the report names it,
+/// with its structure in the words of `summary.json`'s `structure`.
+fn check_table(text: &str, library: &servolab::pipeline::RunResult) {
+    use servolab_report::format::parse;
+    let summary = library.summary();
+    let header = text
+        .lines()
+        .position(|l| l.starts_with("form "))
+        .unwrap_or_else(|| panic!("no table:\n{text}"));
+    let rows: Vec<&str> = text
+        .lines()
+        .skip(header + 1)
+        .take_while(|l| !l.starts_with('('))
+        .collect();
+    let mut part_two = library.state_space.designs.iter();
+    let mut i = 0;
+    for row in &summary.designs {
+        let line = rows[i];
+        i += 1;
+        assert!(line.starts_with(&row.kind.to_string()), "{line}");
+        for (name, value) in &row.parameters {
+            let cell = line
+                .split_whitespace()
+                .find_map(|w| w.strip_prefix(&format!("{name}=")))
+                .unwrap_or_else(|| panic!("{name} not in {line}"));
+            let back = parse(cell).unwrap_or_else(|| panic!("{cell} in {line}"));
+            assert!(
+                (back - value).abs() <= 1e-4 * value.abs(),
+                "{name}: {cell} vs {value}"
+            );
+        }
+        assert!(!line.contains("0.00001") && !line.contains("e-"), "{line}");
+        if row.kind == servolab::pipeline::DesignKind::StateSpace {
+            let d = part_two.next().unwrap();
+            assert!(line.contains(&d.name), "{line} should name {}", d.name);
+            let legend = text
+                .lines()
+                .find(|l| l.trim_start().starts_with(&d.name) && l.contains(&d.file_name))
+                .unwrap_or_else(|| panic!("no legend for {}:\n{text}", d.name));
+            let s = &d.structure;
+            assert!(legend.contains(s.method_name()), "{legend}");
+            assert_eq!(
+                legend.contains("integral action"),
+                s.integral.is_some(),
+                "{legend}"
+            );
+            assert_eq!(
+                legend.contains("trajectory"),
+                s.feedforward == servolab::statespace::design::Feedforward::Trajectory,
+                "{legend}"
+            );
+            assert!(legend.contains("current estimator (Kalman)"), "{legend}");
+        }
+        if row.missed_specs.is_empty() {
+            assert!(
+                !rows.get(i).is_some_and(|l| l.contains("✗ MISSED")),
+                "{line}"
+            );
+        } else {
+            let flags = rows[i];
+            i += 1;
+            assert!(
+                flags.trim_start().starts_with("✗ MISSED:"),
+                "{line} / {flags}"
+            );
+            assert_eq!(
+                flags.matches("; ").count() + 1,
+                row.missed_specs.len(),
+                "{flags}"
+            );
+        }
+    }
+    assert_eq!(i, rows.len(), "{text}");
+    assert!(
+        summary.designs.iter().any(|r| !r.missed_specs.is_empty()),
+        "the default run has designs that miss a specification (the placed PD and PID)"
+    );
 }
 
 /// The report parses, has every section, and every plot is one SVG panel with a caption.

@@ -197,7 +197,7 @@ fn lab_evaluate_and_grade_read_part_two_files() {
     let g: serde_json::Value = serde_json::from_slice(&graded.stdout).unwrap();
     let row = &g["grades"][0];
     assert_eq!(row["kind"], "ss");
-    assert_eq!(row["measured_rms_error_counts"].as_f64().unwrap(), expected);
+    assert_eq!(row["lab_rms_error_counts"].as_f64().unwrap(), expected);
     // The same design at T = 0.02 s on the 0.04 s rig: refused, both times named.
     let text = std::fs::read_to_string(&path)
         .unwrap()

@@ -9,8 +9,11 @@ use servolab::controller::{Controller, ControllerKind};
 use servolab::design::analytic::AnalyticDesign;
 use servolab::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
 use servolab::design::evaluate::DesignEvaluation;
+use servolab::design::specs::{MissedSpec, Spec, SpecLimits};
 use servolab::design::targets::PoleTarget;
-use servolab::design::tune::{Constraints, ParameterBox, Robustness, Sampling, TuneOptions};
+use servolab::design::tune::{
+    Constraints, ParameterBox, Robustness, Sampling, TuneOptions, score_design,
+};
 use servolab::export::controller_files::{DesignFile, MFile};
 use servolab::export::model_file::ModelFile;
 use servolab::export::transaction::OutputTransaction;
@@ -22,6 +25,7 @@ use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{DesignArgs, RobustnessArg, SamplingArg};
 use crate::commands::margins::stability_text;
+use crate::commands::show;
 use crate::commands::simulate::plant_from_args;
 use crate::progress::Bars;
 
@@ -39,6 +43,10 @@ struct DesignReport<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     tuning: Option<&'a TuningSummary>,
     evaluation: &'a DesignEvaluation,
+    /// Largest sensitivity peak Ms over the model set (the plant and the --robust-model files).
+    sensitivity_peak: f64,
+    /// Every specification the design misses (`[]`: none).
+    missed_specs: Vec<show::Flag>,
     files: [String; 2],
 }
 
@@ -75,7 +83,8 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
         loop_options: LoopOptions::default(),
         load_step_v: args.load_step_v,
     };
-    let outcome = design_stage(args, kind, &inputs)?;
+    let mut outcome = design_stage(args, kind, &inputs)?;
+    let missed = judge(args, &inputs, &mut outcome)?;
     let evaluation = &outcome.predicted;
     let controller = evaluation.controller;
     let (Some(rms), Some(peak), Some(chatter)) = (
@@ -118,14 +127,49 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
             analytic: outcome.analytic.as_ref(),
             tuning: outcome.tuning.as_ref(),
             evaluation,
+            sensitivity_peak: outcome
+                .score
+                .as_ref()
+                .map_or(f64::NAN, |s| s.sensitivity_peak),
+            missed_specs: show::flags(&missed),
             files,
         };
         serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        print_text(&mut out, &outcome, &files)?;
+        print_text(&mut out, &outcome, &missed, &files)?;
     }
     Ok(())
+}
+
+/// Scores the design over the model set as the pipeline does (the tuner's score of a tuned
+/// one) and returns every specification it misses under the command line's constraints.
+fn judge(
+    args: &DesignArgs,
+    inputs: &DesignInputs<'_>,
+    outcome: &mut DesignOutcome,
+) -> Result<Vec<MissedSpec>> {
+    let constraints = constraints_from(args);
+    let score = match &outcome.tuning {
+        Some(t) => t.best_score.clone(),
+        None => {
+            let mut options = TuneOptions::for_plant(outcome.kind, inputs.plant, inputs.reference)?;
+            options.constraints = constraints;
+            options.load_step_v = args.load_step_v;
+            score_design(
+                &inputs.models,
+                inputs.reference,
+                &inputs.loop_options,
+                &options,
+                &outcome.predicted.controller,
+            )?
+        }
+    };
+    outcome.score = Some(score);
+    Ok(outcome.missed_specs(
+        &SpecLimits::from_constraints(&constraints),
+        inputs.reference,
+    ))
 }
 
 /// The pipeline's design stage for one form: the same placement and tuning as `servolab run`.
@@ -220,7 +264,17 @@ fn tune_options(
         RobustnessArg::Worst => Robustness::WorstCase,
         RobustnessArg::Mean => Robustness::Mean,
     };
-    options.constraints = Constraints {
+    options.constraints = constraints_from(args);
+    options.load_step_v = args.load_step_v;
+    if let Some(path) = &args.start {
+        options.starts = vec![start_from(path, kind)?];
+    }
+    Ok(options)
+}
+
+/// The constraints of the command line: the tuner's, and the limits of the specifications.
+fn constraints_from(args: &DesignArgs) -> Constraints {
+    Constraints {
         max_peak_command_v: args.max_peak_v,
         min_gain_margin_db: args.min_gain_margin_db,
         min_phase_margin_deg: args.min_phase_margin_deg,
@@ -228,12 +282,7 @@ fn tune_options(
         max_sensitivity_peak: args.max_sensitivity_peak,
         max_complementary_sensitivity_peak: args.max_complementary_peak,
         max_noise_command_v: args.max_noise_v,
-    };
-    options.load_step_v = args.load_step_v;
-    if let Some(path) = &args.start {
-        options.starts = vec![start_from(path, kind)?];
     }
-    Ok(options)
 }
 
 fn start_from(path: &Path, kind: ControllerKind) -> Result<Controller> {
@@ -268,82 +317,133 @@ fn box_with_bounds(default: ParameterBox, bounds: &[(String, f64, f64)]) -> Resu
     Ok(ParameterBox::new(kind, out)?)
 }
 
-fn print_text(out: &mut impl Write, outcome: &DesignOutcome, files: &[String; 2]) -> Result<()> {
+fn print_text(
+    out: &mut impl Write,
+    outcome: &DesignOutcome,
+    missed: &[MissedSpec],
+    files: &[String; 2],
+) -> Result<()> {
     let e = &outcome.predicted;
-    writeln!(out, "controller  {}", e.controller)?;
-    writeln!(out, "            D(z) = {}", e.controller_transfer_function)?;
+    writeln!(out, "controller  {}", show::controller(&e.controller))?;
+    writeln!(
+        out,
+        "            D(z) = {}",
+        show::transfer_function(&e.controller_transfer_function)
+    )?;
     if let Some(g) = e.parallel_gains {
         writeln!(
             out,
-            "            Kp = {:.6} V/count, Ki = {:.6} V/(count s), Kd = {:.6} V s/count (backward Euler)",
-            g.kp, g.ki_per_s, g.kd_s
+            "            Kp = {} V/count, Ki = {} V/(count s), Kd = {} V s/count (backward Euler)",
+            show::number(g.kp, 5),
+            show::number(g.ki_per_s, 5),
+            show::number(g.kd_s, 5)
         )?;
     }
     if let Some(a) = &outcome.analytic {
         writeln!(
             out,
-            "target      zeta = {}, wn = {:.4} rad/s -> z = {:.6} {:+.6}j",
-            a.target.damping_ratio,
-            a.target.natural_frequency_rad_s,
-            a.target_pole.re,
-            a.target_pole.im
+            "target      ζ = {}, ωn = {} rad/s -> z = {} {}j",
+            show::number(a.target.damping_ratio, 4),
+            show::number(a.target.natural_frequency_rad_s, 5),
+            show::number(a.target_pole.re, 6),
+            show::signed(a.target_pole.im, 6)
         )?;
         writeln!(out, "rule        {}", a.rule)?;
     }
     if let Some(t) = &outcome.tuning {
-        writeln!(
-            out,
-            "tuning      {} candidates, {} passed the cheap checks, {} local evaluations; global best {:.4} counts",
-            t.candidates_evaluated,
-            t.candidates_passing_cheap_checks,
-            t.local_evaluations,
-            t.global_best_rms_error_counts
-        )?;
-        writeln!(
-            out,
-            "            Pareto front (peak |v| V, RMS counts): {} points",
-            t.pareto_front.len()
-        )?;
-        for p in t.pareto_front.iter().rev().take(5) {
-            writeln!(
-                out,
-                "              {:7.3} {:10.4}  {}",
-                p.peak_command_v, p.rms_error_counts, p.controller
-            )?;
-        }
+        print_tuning(out, t)?;
     }
     if let Some(d) = e.dominant_pole {
         writeln!(
             out,
-            "dominant    z = {:.6} {:+.6}j (zeta = {:.4}, wn = {:.4} rad/s)",
-            d.pole.re, d.pole.im, d.damping_ratio, d.natural_frequency_rad_s
+            "dominant    z = {} {}j (ζ = {}, ωn = {} rad/s)",
+            show::number(d.pole.re, 6),
+            show::signed(d.pole.im, 6),
+            show::number(d.damping_ratio, 4),
+            show::number(d.natural_frequency_rad_s, 5)
         )?;
     }
+    print_figures(out, outcome, missed)?;
+    writeln!(out, "wrote       {} and {}", files[0], files[1])?;
+    Ok(())
+}
+
+fn print_tuning(out: &mut impl Write, t: &TuningSummary) -> Result<()> {
+    writeln!(
+        out,
+        "tuning      {} candidates, {} passed the cheap checks, {} local evaluations; global best {} counts",
+        t.candidates_evaluated,
+        t.candidates_passing_cheap_checks,
+        t.local_evaluations,
+        show::number(t.global_best_rms_error_counts, 5)
+    )?;
+    writeln!(
+        out,
+        "            Pareto front (peak |v| V, RMS counts): {} points",
+        t.pareto_front.len()
+    )?;
+    for p in t.pareto_front.iter().rev().take(5) {
+        writeln!(
+            out,
+            "              {:>7} {:>10}  {}",
+            show::number(p.peak_command_v, 4),
+            show::number(p.rms_error_counts, 5),
+            show::controller(&p.controller)
+        )?;
+    }
+    Ok(())
+}
+
+/// Stability, margins, Ms and the trajectory figures, each with its missed specification.
+fn print_figures(
+    out: &mut impl Write,
+    outcome: &DesignOutcome,
+    missed: &[MissedSpec],
+) -> Result<()> {
+    let e = &outcome.predicted;
     let m = &e.margins;
-    writeln!(out, "stability   {}", stability_text(m))?;
+    writeln!(
+        out,
+        "stability   {}{}",
+        stability_text(m),
+        show::beside(missed, Spec::Stability)
+    )?;
+    let gm = show::beside(missed, Spec::GainMargin);
     match m.gain_margin {
         Some(g) => writeln!(
             out,
-            "GM          {:.3} dB at {:.4} rad/s",
-            g.gain_margin_db, g.phase_crossover_rad_s
+            "GM          {} dB at {} rad/s{gm}",
+            show::number(g.gain_margin_db, 4),
+            show::number(g.phase_crossover_rad_s, 5)
         )?,
         None => writeln!(out, "GM          infinite")?,
     }
+    let pm = show::beside(missed, Spec::PhaseMargin);
     match m.phase_margin {
         Some(p) => writeln!(
             out,
-            "PM          {:.3} deg at {:.4} rad/s",
-            p.phase_margin_deg, p.gain_crossover_rad_s
+            "PM          {}° at {} rad/s{pm}",
+            show::number(p.phase_margin_deg, 4),
+            show::number(p.gain_crossover_rad_s, 5)
         )?,
         None => writeln!(out, "PM          none (|L| never crosses 1)")?,
     }
-    if let (Some(rms), Some(peak), Some(chatter)) =
-        (e.rms_error_counts, e.peak_command_v, e.chatter_v)
-    {
-        writeln!(out, "RMS error   {rms:.4} counts")?;
-        writeln!(out, "peak |v|    {peak:.4} V")?;
-        writeln!(out, "chatter     {chatter:.4} V")?;
+    if let Some(s) = &outcome.score {
+        writeln!(
+            out,
+            "Ms          {} over {} model(s){}",
+            show::number(s.sensitivity_peak, 4),
+            s.rms_per_model_counts.len(),
+            show::beside(missed, Spec::SensitivityPeak)
+        )?;
     }
-    writeln!(out, "wrote       {} and {}", files[0], files[1])?;
-    Ok(())
+    if let Some(run) = &e.trajectory_run.metrics {
+        let limit_v = LoopOptions::default().command_limit_v;
+        show::write_run_figures(out, run, limit_v, "RMS error", missed)?;
+    }
+    show::write_specs_line(
+        out,
+        missed,
+        "stable, GM, PM, Ms, chatter, saturation, peak |v|, the beam moves",
+    )
 }

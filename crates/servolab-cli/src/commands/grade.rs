@@ -6,12 +6,16 @@
 //! - `unreadable: …` — the file does not parse (the reason is given; grading goes on);
 //! - `diverged` — the loop on the rig left every sensible bound;
 //! - `hit the bumpers` — the beam travelled beyond the travel limit;
-//! - `beam never moves` — the measured RMS is within 1 % of the reference's own RMS (the error
+//! - `beam never moves` — the lab RMS is within 1 % of the reference's own RMS (the error
 //!   is the reference: the command stayed below the friction's breakaway level); failing;
 //! - `saturates` — the controller asked for more than the command limit at some sample;
-//! - `worse than predicted` — measured RMS above (1 + tolerance) × the RMS the file states;
+//! - `worse than predicted` — lab RMS above (1 + tolerance) × the RMS the file states;
 //! - `no prediction` — the file states no RMS;
 //! - `ok` — otherwise.
+//!
+//! Beside the verdict, every specification the run misses on the rig
+//! ([`servolab::design::specs`]: chatter, more than 5 % of samples saturated, peak |v|, a beam
+//! that never moves) is listed, in the table and as `missed_specs` in `--json`.
 //!
 //! A folder with no `.m` file, or that cannot be read, is an error (exit 2); unreadable files
 //! are rows of the table, not errors, so one bad submission does not stop the grading.
@@ -22,11 +26,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::controller::Controller;
+use servolab::design::specs::{MissedSpec, SpecLimits};
 use servolab::export::controller_files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::rig::RigParameters;
 
 use super::lab::{describe_variation, rig_reference, varied_rig};
+use super::show;
 use crate::args::GradeArgs;
 
 /// One graded file.
@@ -37,11 +43,25 @@ struct Grade {
     kind: String,
     controller: Option<Controller>,
     predicted_rms_error_counts: Option<f64>,
-    measured_rms_error_counts: Option<f64>,
+    lab_rms_error_counts: Option<f64>,
     peak_command_v: Option<f64>,
     saturated_fraction: Option<f64>,
     hit_bumpers: Option<bool>,
     verdict: String,
+    /// Every specification missed on the rig (`[]`: none, or the file was not run).
+    missed_specs: Vec<show::Flag>,
+    /// The same, in words, for the table.
+    #[serde(skip)]
+    missed_words: Vec<String>,
+}
+
+impl Grade {
+    /// This grade with the specifications `missed` on the rig.
+    fn with_missed(mut self, missed: &[MissedSpec]) -> Self {
+        self.missed_specs = show::flags(missed);
+        self.missed_words = missed.iter().map(show::words).collect();
+        self
+    }
 }
 
 #[derive(Serialize)]
@@ -59,9 +79,10 @@ pub fn run(args: &GradeArgs) -> Result<()> {
     let (rig, source) = varied_rig(&args.rig)?;
     let source = format!("{source}{}", describe_variation(&args.rig));
     let (reference, options) = rig_reference(&rig, args.limit_v, args.travel_limit_counts)?;
+    let limits = show::limits_for(args.limit_v);
     let grades: Vec<Grade> = files
         .iter()
-        .map(|path| grade(path, &rig, &reference, &options, args.tolerance))
+        .map(|path| grade(path, &rig, &reference, &options, args.tolerance, &limits))
         .collect::<Result<_>>()?;
     let mut out = std::io::stdout().lock();
     if args.json {
@@ -106,6 +127,7 @@ fn grade(
     reference: &[f64],
     options: &EvaluationOptions,
     tolerance: f64,
+    limits: &SpecLimits,
 ) -> Result<Grade> {
     let name = path
         .file_name()
@@ -113,8 +135,14 @@ fn grade(
         .unwrap_or_default();
     match super::statespace::read_state_space_file(path) {
         Ok(Some(file)) => {
+            let (path, file) = (path, &file);
             return Ok(grade_state_space(
-                path, name, &file, rig, reference, options, tolerance,
+                (path, name, file),
+                rig,
+                reference,
+                options,
+                tolerance,
+                limits,
             ));
         }
         Ok(None) => {}
@@ -133,11 +161,13 @@ fn grade(
                 kind: file.controller.kind().to_string(),
                 controller: Some(file.controller),
                 predicted_rms_error_counts: file.predicted_rms_error_counts,
-                measured_rms_error_counts: None,
+                lab_rms_error_counts: None,
                 peak_command_v: None,
                 saturated_fraction: None,
                 hit_bumpers: None,
                 verdict: format!("refused: {e:#}"),
+                missed_specs: Vec::new(),
+                missed_words: Vec::new(),
             });
         }
     };
@@ -158,12 +188,15 @@ fn grade(
         kind: file.controller.kind().to_string(),
         controller: Some(file.controller),
         predicted_rms_error_counts: file.predicted_rms_error_counts,
-        measured_rms_error_counts: (!diverged).then_some(m.rms_error_counts),
+        lab_rms_error_counts: (!diverged).then_some(m.rms_error_counts),
         peak_command_v: (!diverged).then_some(m.peak_command_v),
         saturated_fraction: Some(m.saturated_fraction),
         hit_bumpers: Some(lab.travel.exceeded),
         verdict,
-    })
+        missed_specs: Vec::new(),
+        missed_words: Vec::new(),
+    }
+    .with_missed(&show::run_specs(&m, reference, limits)))
 }
 
 /// The verdict of the module doc, for a file that was read and run.
@@ -181,12 +214,14 @@ fn verdict(
         "hit the bumpers".into()
     } else if servolab::design::verdict::beam_never_moves(m, reference) {
         format!(
-            "beam never moves (failing): measured RMS {:.2} counts is within 1 % of the \
-             reference's own RMS {:.2}; the command (peak {:.3} V) stays below the friction's \
-             breakaway",
-            m.rms_error_counts,
-            servolab::design::verdict::reference_rms_counts(reference),
-            m.peak_command_v
+            "beam never moves (failing): lab RMS {} counts is within 1 % of the reference's \
+             own RMS {} counts; the command (peak |v| {} V) stays below the friction's breakaway",
+            show::number(m.rms_error_counts, 5),
+            show::number(
+                servolab::design::verdict::reference_rms_counts(reference),
+                5
+            ),
+            show::number(m.peak_command_v, 3)
         )
     } else if m.saturated_fraction > 0.0 {
         "saturates".into()
@@ -201,13 +236,12 @@ fn verdict(
 
 /// A graded Part II file (`<initials>ss….m`): its type is `ss`.
 fn grade_state_space(
-    path: &Path,
-    name: String,
-    file: &servolab::statespace::mfile::ReadBack,
+    (path, name, file): (&Path, String, &servolab::statespace::mfile::ReadBack),
     rig: &RigParameters,
     reference: &[f64],
     options: &EvaluationOptions,
     tolerance: f64,
+    limits: &SpecLimits,
 ) -> Grade {
     let predicted = file.predicted_rms_error_counts;
     let lab = match super::statespace::evaluate_state_space_file(path, &file.design, rig, options) {
@@ -227,7 +261,7 @@ fn grade_state_space(
         kind: "ss".into(),
         controller: None,
         predicted_rms_error_counts: predicted,
-        measured_rms_error_counts: Some(m.rms_error_counts),
+        lab_rms_error_counts: Some(m.rms_error_counts),
         peak_command_v: Some(m.peak_command_v),
         saturated_fraction: Some(m.saturated_fraction),
         hit_bumpers: Some(lab.travel.exceeded),
@@ -239,7 +273,10 @@ fn grade_state_space(
             predicted,
             tolerance,
         ),
+        missed_specs: Vec::new(),
+        missed_words: Vec::new(),
     }
+    .with_missed(&show::run_specs(&m, reference, limits))
 }
 
 /// The row of a file that could not be read.
@@ -249,11 +286,13 @@ fn unreadable(name: String, e: &dyn std::fmt::Display) -> Grade {
         kind: "—".into(),
         controller: None,
         predicted_rms_error_counts: None,
-        measured_rms_error_counts: None,
+        lab_rms_error_counts: None,
         peak_command_v: None,
         saturated_fraction: None,
         hit_bumpers: None,
         verdict: format!("unreadable: {e:#}"),
+        missed_specs: Vec::new(),
+        missed_words: Vec::new(),
     }
 }
 
@@ -262,24 +301,29 @@ fn print_table(out: &mut impl Write, source: &str, grades: &[Grade]) -> Result<(
     writeln!(
         out,
         "{:<20} {:<8} {:>14} {:>13} {:>10}  verdict",
-        "file", "type", "predicted RMS", "measured RMS", "peak |u|"
+        "file", "type", "predicted RMS", "lab RMS", "peak |v|"
     )?;
-    let opt = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |v| format!("{v:.d$}"));
     for g in grades {
+        let missed = if g.missed_words.is_empty() {
+            String::new()
+        } else {
+            format!("  ✗ MISSED: {}", g.missed_words.join("; "))
+        };
         writeln!(
             out,
-            "{:<20} {:<8} {:>14} {:>13} {:>10}  {}",
+            "{:<20} {:<8} {:>14} {:>13} {:>10}  {}{missed}",
             g.file,
             g.kind,
-            opt(g.predicted_rms_error_counts, 2),
-            opt(g.measured_rms_error_counts, 2),
-            opt(g.peak_command_v, 3),
+            show::optional(g.predicted_rms_error_counts, 5),
+            show::optional(g.lab_rms_error_counts, 5),
+            show::optional(g.peak_command_v, 3),
             g.verdict
         )?;
     }
     writeln!(
         out,
-        "(RMS in counts; peak |u| is the largest command asked for, V)"
+        "(RMS in counts; peak |v| is the largest command asked for, V; the specifications \
+         checked on the rig: chatter, saturation, peak |v|, the beam moves)"
     )?;
     Ok(())
 }

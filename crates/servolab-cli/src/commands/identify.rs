@@ -13,6 +13,7 @@ use servolab::identify::{
 };
 
 use crate::args::{FrictionArg, IdentifyArgs, InputTermsChoice, TracesChoice};
+use crate::commands::show;
 
 pub fn run(args: &IdentifyArgs) -> Result<()> {
     check_output(args)?;
@@ -143,14 +144,9 @@ struct JsonReport<'a> {
     identification: &'a Identification,
 }
 
-/// `1.234e5`-style for large or small magnitudes, fixed otherwise.
+/// Four significant digits in the report's engineering format.
 fn number(x: f64) -> String {
-    let a = x.abs();
-    if a != 0.0 && !(1e-2..1e5).contains(&a) {
-        format!("{x:.3e}")
-    } else {
-        format!("{x:.3}")
-    }
+    show::number(x, 4)
 }
 
 fn percent(x: Option<f64>) -> String {
@@ -257,7 +253,9 @@ fn print_friction(out: &mut impl Write, id: &Identification) -> Result<()> {
     if let (Some(v), Some(sd)) = (f.coulomb_v, f.coulomb_std_dev_v) {
         writeln!(
             out,
-            "            Coulomb {v:.4} ± {sd:.1e} V of equivalent input{}",
+            "            Coulomb {} ± {} V of equivalent input{}",
+            show::number(v, 4),
+            show::number(sd, 2),
             if f.significant == Some(true) {
                 ""
             } else {
@@ -266,7 +264,11 @@ fn print_friction(out: &mut impl Write, id: &Identification) -> Result<()> {
         )?;
     }
     if let Some(v) = f.static_v {
-        writeln!(out, "            static (breakaway) at least {v:.4} V")?;
+        writeln!(
+            out,
+            "            static (breakaway) at least {} V",
+            show::number(v, 4)
+        )?;
     }
     Ok(())
 }
@@ -315,14 +317,14 @@ fn print_table(out: &mut impl Write, table: &[TableRow]) -> Result<()> {
     for r in table {
         writeln!(
             out,
-            "{:<8} {:>2} {:>2} {:>10} {:>10} {:>10} {:>9.2e} {:>8} {:>8} {:>9} {:>9} {:>8} {:>9} {:>6} {:>5} {:>4}{}",
+            "{:<8} {:>2} {:>2} {:>10} {:>10} {:>10} {:>9} {:>8} {:>8} {:>9} {:>9} {:>8} {:>9} {:>6} {:>5} {:>4}{}",
             r.label,
             r.order,
             r.parameters,
             number(r.loss),
             number(r.fpe),
             r.aic.map_or("—".into(), |a| format!("{a:.1}")),
-            r.condition_number,
+            show::number(r.condition_number, 3),
             percent(r.estimation_prediction_fit_pct),
             percent(r.estimation_simulation_fit_pct),
             percent(r.validation_simulation_fit_pct),
@@ -386,7 +388,14 @@ fn print_coefficients(out: &mut impl Write, f: &FittedModel) -> Result<()> {
         v.iter()
             .zip(sd)
             .enumerate()
-            .map(|(i, (x, s))| format!("{name}{} = {x:.6} ± {s:.2e}", i + 1))
+            .map(|(i, (x, s))| {
+                format!(
+                    "{name}{} = {} ± {}",
+                    i + 1,
+                    show::number(*x, 7),
+                    show::number(*s, 3)
+                )
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -409,12 +418,12 @@ fn print_coefficients(out: &mut impl Write, f: &FittedModel) -> Result<()> {
     if let Some(fr) = &f.friction {
         writeln!(
             out,
-            "             c = {:.6} ± {:.2e} ({:?}: {:.4} ± {:.1e} V of equivalent input)",
-            fr.coefficient,
-            fr.coefficient_std_dev,
+            "             c = {} ± {} ({:?}: {} ± {} V of equivalent input)",
+            show::number(fr.coefficient, 7),
+            show::number(fr.coefficient_std_dev, 3),
             fr.term,
-            fr.equivalent_input_v,
-            fr.equivalent_input_std_dev_v
+            show::number(fr.equivalent_input_v, 4),
+            show::number(fr.equivalent_input_std_dev_v, 2)
         )?;
     }
     Ok(())
@@ -425,24 +434,36 @@ fn print_reading(out: &mut impl Write, r: &ContinuousReading) -> Result<()> {
     match (r.velocity_gain_counts_per_s_per_v, r.time_constant_s) {
         (Some(k), Some(tau)) => writeln!(
             out,
-            "  reading    K/(s(τs+1)) with K = {k:.1} counts/s/V, τ = {tau:.4} s  (= {:.1}/(s(s + {:.4})))",
-            k / tau,
-            1.0 / tau
+            "  reading    K/(s(τs+1)) with K = {} counts/s/V, τ = {} s  (= {}/(s(s + {})))",
+            show::number(k, 5),
+            show::number(tau, 4),
+            show::number(k / tau, 5),
+            show::number(1.0 / tau, 4)
         )?,
-        (Some(k), None) => writeln!(out, "  reading    K/s with K = {k:.1} counts/s/V")?,
+        (Some(k), None) => writeln!(
+            out,
+            "  reading    K/s with K = {} counts/s/V",
+            show::number(k, 5)
+        )?,
         _ => writeln!(
             out,
             "  reading    no integrator: the model is not of the expected form"
         )?,
     }
     if let Some(s) = r.integrator_pole_s_rad_s {
-        writeln!(out, "             integrator at s = {s:.5} rad/s")?;
+        writeln!(
+            out,
+            "             integrator at s = {} rad/s",
+            show::number(s, 4)
+        )?;
     }
     for mode in &r.modes {
         writeln!(
             out,
-            "             mode {:.3} Hz ({:.2} rad/s), ζ = {:.4}",
-            mode.natural_frequency_hz, mode.natural_frequency_rad_s, mode.damping_ratio
+            "             mode {} Hz ({} rad/s), ζ = {}",
+            show::number(mode.natural_frequency_hz, 4),
+            show::number(mode.natural_frequency_rad_s, 4),
+            show::number(mode.damping_ratio, 3)
         )?;
     }
     Ok(())

@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::controller::Controller;
 use servolab::data::ExperimentSet;
+use servolab::design::specs::MissedSpec;
 use servolab::export::controller_files::MFile;
 use servolab::export::{Overwrite, write_atomic};
 use servolab::lab::evaluate::{EvaluationOptions, LabEvaluation, TravelCheck, evaluate_on_rig};
@@ -18,7 +19,8 @@ use servolab::lti::Discrete;
 use servolab::simulate::{LoopMetrics, LoopSamples};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
-use super::simulate::{controller_from_args, controller_from_file, print_metrics, print_samples};
+use super::show;
+use super::simulate::{controller_from_args, controller_from_file, print_samples};
 use crate::args::{ExperimentInputArg, LabCommand, LabEvaluateArgs, LabExperimentArgs, RigArgs};
 
 pub fn run(command: &LabCommand) -> Result<()> {
@@ -201,6 +203,7 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
     let lab = evaluate_on_rig(&rig, &controller, &reference, &options)
         .context("cannot evaluate the controller on the rig")?;
     let source = format!("{source}{}", describe_variation(&args.rig));
+    let missed = show::run_specs(&lab.metrics, &reference, &show::limits_for(args.limit_v));
     let mut out = std::io::stdout().lock();
     if args.json {
         let report = JsonReport {
@@ -212,21 +215,24 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
             command_limit_v: lab.command_limit_v,
             metrics: &lab.metrics,
             travel: &lab.travel,
+            missed_specs: show::flags(&missed),
             samples: args.samples.then_some(&lab.samples),
         };
         serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        print_text(&mut out, &source, &rig, &lab, args.samples)?;
-        if let Some(p) = predicted {
-            writeln!(
-                out,
-                "predicted   {p:.4} counts (stated in the controller file)"
-            )?;
+        print_text(&mut out, &source, &rig, &lab, &missed)?;
+        if args.samples {
+            print_samples(&mut out, &lab.samples)?;
         }
+        show::write_predicted(&mut out, predicted)?;
     }
     Ok(())
 }
+
+/// The specifications checked on the rig, in words (the rig has no model: no margins).
+const RIG_SPECS: &str =
+    "chatter, saturation, peak |v|, the beam moves; margins and Ms need a model: `servolab design`";
 
 /// `lab evaluate` of a Part II file (`<initials>ss….m`).
 fn evaluate_state_space(
@@ -242,6 +248,8 @@ fn evaluate_state_space(
     };
     let lab = super::statespace::evaluate_state_space_file(path, &file.design, rig, &options)?;
     let structure = servolab::statespace::mfile::structure_text(&file.design);
+    let reference = lab.samples.reference_counts.clone();
+    let missed = show::run_specs(&lab.metrics, &reference, &show::limits_for(args.limit_v));
     let mut out = std::io::stdout().lock();
     if args.json {
         let report = JsonReport {
@@ -253,6 +261,7 @@ fn evaluate_state_space(
             command_limit_v: args.limit_v,
             metrics: &lab.metrics,
             travel: &lab.travel,
+            missed_specs: show::flags(&missed),
             samples: args.samples.then_some(&lab.samples),
         };
         serde_json::to_writer(&mut out, &report)?;
@@ -260,19 +269,18 @@ fn evaluate_state_space(
         return Ok(());
     }
     writeln!(out, "rig         {source}")?;
-    writeln!(out, "controller  state space: {structure}")?;
-    print_metrics(&mut out, &lab.metrics, args.limit_v)?;
+    writeln!(
+        out,
+        "controller  state space, {}: {structure}",
+        super::statespace::design_name(&file.design, None)
+    )?;
+    show::write_run_figures(&mut out, &lab.metrics, args.limit_v, "lab RMS", &missed)?;
     print_travel(&mut out, &lab.travel)?;
+    show::write_specs_line(&mut out, &missed, RIG_SPECS)?;
     if args.samples {
         print_samples(&mut out, &lab.samples)?;
     }
-    if let Some(p) = file.predicted_rms_error_counts {
-        writeln!(
-            out,
-            "predicted   {p:.4} counts (stated in the controller file)"
-        )?;
-    }
-    Ok(())
+    show::write_predicted(&mut out, file.predicted_rms_error_counts)
 }
 
 #[derive(Serialize)]
@@ -291,6 +299,8 @@ struct JsonReport<'a> {
     #[serde(flatten)]
     metrics: &'a LoopMetrics,
     travel: &'a TravelCheck,
+    /// Every specification missed on the rig (`[]`: none).
+    missed_specs: Vec<show::Flag>,
     #[serde(skip_serializing_if = "Option::is_none")]
     samples: Option<&'a LoopSamples>,
 }
@@ -300,24 +310,21 @@ fn print_text(
     source: &str,
     rig: &RigParameters,
     lab: &LabEvaluation,
-    samples: bool,
+    missed: &[MissedSpec],
 ) -> Result<()> {
     let d = lab.controller.transfer_function(rig.timing.sample_time_s)?;
     writeln!(out, "rig         {source}")?;
-    writeln!(out, "controller  {}", lab.controller)?;
-    writeln!(out, "            D(z) = {d}")?;
+    writeln!(out, "controller  {}", show::controller(&lab.controller))?;
+    writeln!(out, "            D(z) = {}", show::transfer_function(&d))?;
     writeln!(
         out,
         "reference   {} samples over {:.2} s",
         lab.samples.reference_counts.len(),
         lab.samples.time_s.last().copied().unwrap_or(0.0)
     )?;
-    print_metrics(out, &lab.metrics, lab.command_limit_v)?;
+    show::write_run_figures(out, &lab.metrics, lab.command_limit_v, "lab RMS", missed)?;
     print_travel(out, &lab.travel)?;
-    if samples {
-        print_samples(out, &lab.samples)?;
-    }
-    Ok(())
+    show::write_specs_line(out, missed, RIG_SPECS)
 }
 
 fn print_travel(out: &mut impl Write, t: &TravelCheck) -> Result<()> {

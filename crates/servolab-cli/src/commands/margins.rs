@@ -6,18 +6,19 @@ use anyhow::Result;
 use servolab::lti::margins::{StabilityMargins, margins};
 
 use crate::args::MarginsArgs;
+use crate::commands::show;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
 
 /// "stable (largest pole magnitude …)" or "UNSTABLE (…)".
 pub(crate) fn stability_text(m: &StabilityMargins) -> String {
     format!(
-        "{} (largest pole magnitude {:.6})",
+        "{} (largest pole magnitude {})",
         if m.closed_loop_stable {
             "stable"
         } else {
             "UNSTABLE"
         },
-        m.closed_loop_spectral_radius
+        show::number(m.closed_loop_spectral_radius, 6)
     )
 }
 
@@ -33,39 +34,49 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
         writeln!(out)?;
         return Ok(());
     }
-    writeln!(out, "controller  {controller}")?;
-    writeln!(out, "loop        L(z) = {loop_gain}")?;
+    writeln!(
+        out,
+        "controller  {}",
+        show::controller(controller.controller())
+    )?;
+    writeln!(
+        out,
+        "loop        L(z) = {}",
+        show::transfer_function(loop_gain)
+    )?;
     match m.gain_margin {
         Some(g) => writeln!(
             out,
-            "GM          {:.4} dB ({:.6}x) at {:.4} rad/s",
-            g.gain_margin_db, g.gain_margin_ratio, g.phase_crossover_rad_s
+            "GM          {} dB ({}×) at {} rad/s",
+            show::number(g.gain_margin_db, 5),
+            show::number(g.gain_margin_ratio, 6),
+            show::number(g.phase_crossover_rad_s, 5)
         )?,
-        None => writeln!(
-            out,
-            "GM          infinite (the phase never crosses -180 deg)"
-        )?,
+        None => writeln!(out, "GM          infinite (the phase never crosses −180°)")?,
     }
     match m.phase_margin {
         Some(p) => writeln!(
             out,
-            "PM          {:.4} deg at {:.4} rad/s",
-            p.phase_margin_deg, p.gain_crossover_rad_s
+            "PM          {}° at {} rad/s",
+            show::number(p.phase_margin_deg, 5),
+            show::number(p.gain_crossover_rad_s, 5)
         )?,
         None => writeln!(out, "PM          none (|L| never crosses 1)")?,
     }
     for g in &m.phase_crossings {
         writeln!(
             out,
-            "  phase crossover {:.4} rad/s: GM {:.4} dB",
-            g.phase_crossover_rad_s, g.gain_margin_db
+            "  phase crossover {} rad/s: GM {} dB",
+            show::number(g.phase_crossover_rad_s, 5),
+            show::number(g.gain_margin_db, 5)
         )?;
     }
     for p in &m.gain_crossings {
         writeln!(
             out,
-            "  gain crossover  {:.4} rad/s: PM {:.4} deg",
-            p.gain_crossover_rad_s, p.phase_margin_deg
+            "  gain crossover  {} rad/s: PM {}°",
+            show::number(p.gain_crossover_rad_s, 5),
+            show::number(p.phase_margin_deg, 5)
         )?;
     }
     writeln!(out, "closed loop {}", stability_text(&m))?;

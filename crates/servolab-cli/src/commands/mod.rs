@@ -9,6 +9,7 @@ mod lab;
 mod margins;
 mod rlocus;
 mod run;
+mod show;
 mod simulate;
 pub(crate) mod statespace;
 mod trajectory;

@@ -12,6 +12,7 @@ use servolab::design::root_locus::{
 use servolab::design::targets::{ZPlaneGrid, default_z_plane_grid};
 
 use crate::args::RlocusArgs;
+use crate::commands::show;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
 
 #[derive(Serialize)]
@@ -79,28 +80,34 @@ pub fn run(args: &RlocusArgs) -> Result<()> {
 fn print_locus(out: &mut impl Write, locus: &RootLocus) -> Result<()> {
     writeln!(
         out,
-        "gains       {} points, 0 to {:.6e}",
+        "gains       {} points, 0 to {} V/count",
         locus.gains.len(),
-        locus.gains.last().copied().unwrap_or(0.0)
+        show::number(locus.gains.last().copied().unwrap_or(0.0), 6)
     )?;
     match locus.critical_gain {
         Some(c) => writeln!(
             out,
-            "critical    K = {:.10} (pole on the unit circle at {:.4} rad/s)",
-            c.gain, c.frequency_rad_s
+            "critical    K = {} V/count (pole on the unit circle at {} rad/s)",
+            show::number(c.gain, 8),
+            show::number(c.frequency_rad_s, 5)
         )?,
         None => writeln!(out, "critical    none: the loop does not become unstable")?,
     }
     for r in &locus.stable_gain_ranges {
-        writeln!(out, "stable for  {:.6e} < K < {:.6e}", r[0], r[1])?;
+        writeln!(
+            out,
+            "stable for  {} < K < {} V/count",
+            show::number(r[0], 6),
+            show::number(r[1], 6)
+        )?;
     }
     for b in &locus.break_points {
         writeln!(
             out,
-            "{:<11} z = {:.6} at K = {:.6e}",
+            "{:<11} z = {} at K = {} V/count",
             format!("{:?}", b.kind).to_lowercase(),
-            b.z,
-            b.gain
+            show::number(b.z, 6),
+            show::number(b.gain, 6)
         )?;
     }
     Ok(())
@@ -118,12 +125,12 @@ fn print_solutions(
         for s in list.iter() {
             writeln!(
                 out,
-                "{label:<11} K = {:.10}: z = {:.6} {:+.6}j, zeta = {:.4}, wn = {:.4} rad/s{}{}",
-                s.gain,
-                s.pole.re,
-                s.pole.im,
-                s.damping_ratio,
-                s.natural_frequency_rad_s,
+                "{label:<11} K = {} V/count: z = {} {}j, ζ = {}, ωn = {} rad/s{}{}",
+                show::number(s.gain, 8),
+                show::number(s.pole.re, 6),
+                show::signed(s.pole.im, 6),
+                show::number(s.damping_ratio, 4),
+                show::number(s.natural_frequency_rad_s, 5),
                 if s.stable { "" } else { ", UNSTABLE" },
                 if s.dominant { ", dominant" } else { "" }
             )?;
@@ -133,8 +140,8 @@ fn print_solutions(
         match picked {
             Some(p) => writeln!(
                 out,
-                "picked      K = {:.10} (rule: stable and dominant; ωn nearest --wn if given, else the largest)",
-                p.gain
+                "picked      K = {} V/count (rule: stable and dominant; ωn nearest --wn if given, else the largest)",
+                show::number(p.gain, 8)
             )?,
             None => writeln!(
                 out,

@@ -25,10 +25,13 @@ use anyhow::{Context, Result, bail};
 use servolab::export::transaction::OutputTransaction;
 use servolab::export::{Overwrite, write_atomic};
 use servolab::pipeline::config::{EXAMPLE_CONFIG, RunConfig};
-use servolab::pipeline::{DESIGNS_FOLDER, OutputFile, RunResult, run_pipeline};
+use servolab::pipeline::{
+    DESIGNS_FOLDER, DesignKind, OutputFile, RunResult, Summary, run_pipeline,
+};
 use servolab_report::run::FIGURES_FOLDER;
 
 use crate::args::{ConfigCommand, RunArgs};
+use crate::commands::show;
 use crate::progress::Bars;
 
 pub fn run(args: &RunArgs) -> Result<()> {
@@ -147,7 +150,12 @@ fn print_summary(
 ) -> Result<()> {
     let s = r.summary();
     writeln!(out, "data        {}", s.data)?;
-    writeln!(out, "model       {}  G(z) = {}", s.model, s.model_plant)?;
+    writeln!(
+        out,
+        "model       {}  G(z) = {}",
+        s.model,
+        show::transfer_function(&s.model_plant)
+    )?;
     let lab = match (&s.lab_rig, r.lab_sample_time_s) {
         (Some(servolab::pipeline::LabRig::DataRig), _) => {
             "lab = the virtual rig that produced the data".to_string()
@@ -166,38 +174,7 @@ fn print_summary(
         r.target.damping_ratio, r.target.natural_frequency_rad_s
     )?;
     writeln!(out)?;
-    writeln!(
-        out,
-        "{:<8} {:<14} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}",
-        "form", "method", "parameters", "pred RMS", "lab RMS", "peak |v|", "GM dB", "PM deg"
-    )?;
-    let opt = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |v| format!("{v:.d$}"));
-    for row in &s.designs {
-        let params: Vec<String> = row
-            .parameters
-            .iter()
-            .map(|(n, v)| format!("{n}={v:.5}"))
-            .collect();
-        writeln!(
-            out,
-            "{:<8} {:<14} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
-            row.kind.to_string(),
-            row.structure
-                .as_ref()
-                .map_or(row.method.name(), |s| s.method_name()),
-            params.join(" "),
-            opt(row.predicted_rms_error_counts, 2),
-            opt(row.lab_rms_error_counts, 2),
-            opt(row.predicted_peak_command_v, 2),
-            opt(row.gain_margin_db, 1),
-            opt(row.phase_margin_deg, 1),
-            if row.submitted { "  *" } else { "" }
-        )?;
-    }
-    writeln!(
-        out,
-        "(* the submitted design of its form; RMS in counts, peak |v| in V)"
-    )?;
+    print_designs(out, r, &s)?;
     for f in &s.failures {
         writeln!(
             out,
@@ -215,5 +192,76 @@ fn print_summary(
         dir.display(),
         dir.join("report.html").display()
     )?;
+    Ok(())
+}
+
+/// The table of every design, each row with its missed specifications, then what each Part II
+/// design is.
+fn print_designs(out: &mut impl Write, r: &RunResult, s: &Summary) -> Result<()> {
+    let mut part_two = r.state_space.designs.iter();
+    let mut legend = Vec::new();
+    let mut methods = Vec::new();
+    for row in &s.designs {
+        methods.push(match row.kind {
+            DesignKind::StateSpace => {
+                let d = part_two
+                    .next()
+                    .context("a Part II row without its design (a bug)")?;
+                legend.push(format!(
+                    "  {} {:<12} {}",
+                    show::pad(&d.name, 22),
+                    d.file_name,
+                    super::statespace::structure_name(&d.structure)
+                ));
+                d.name.clone()
+            }
+            DesignKind::Form(_) => row.method.name().to_string(),
+        });
+    }
+    let parameters: Vec<String> = s
+        .designs
+        .iter()
+        .map(|row| show::parameters(&row.parameters, true))
+        .collect();
+    let width = parameters
+        .iter()
+        .map(|p| p.chars().count())
+        .max()
+        .unwrap_or(0);
+    writeln!(
+        out,
+        "{:<8} {:<22} {:<width$} {:>10} {:>10} {:>8} {:>8} {:>8}",
+        "form", "method", "parameters", "pred RMS", "lab RMS", "peak |v|", "GM dB", "PM deg"
+    )?;
+    for ((row, method), parameters) in s.designs.iter().zip(&methods).zip(&parameters) {
+        writeln!(
+            out,
+            "{:<8} {} {:<width$} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
+            row.kind.to_string(),
+            show::pad(method, 22),
+            parameters,
+            show::optional(row.predicted_rms_error_counts, 5),
+            show::optional(row.lab_rms_error_counts, 5),
+            show::optional(row.predicted_peak_command_v, 3),
+            show::optional(row.gain_margin_db, 3),
+            show::optional(row.phase_margin_deg, 3),
+            if row.submitted { "  *" } else { "" }
+        )?;
+        if !row.missed_specs.is_empty() {
+            let words: Vec<String> = row.missed_specs.iter().map(show::words).collect();
+            writeln!(out, "{:<8} ✗ MISSED: {}", "", words.join("; "))?;
+        }
+    }
+    writeln!(
+        out,
+        "(* the submitted design of its form; RMS in counts, peak |v| in V, Part I's K in V/count; \
+         ✗ a missed specification)"
+    )?;
+    if !legend.is_empty() {
+        writeln!(out, "Part II designs (ss), every one in controllers/:")?;
+        for line in legend {
+            writeln!(out, "{line}")?;
+        }
+    }
     Ok(())
 }

@@ -6,17 +6,20 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::brief;
 use servolab::controller::{Controller, ControllerKind, SampledController};
+use servolab::design::specs::{MissedSpec, Spec, SpecFigures, missed_specs};
 use servolab::design::stated_time::stated_sample_time_s;
+use servolab::design::tune::{TuneOptions, score_design};
+use servolab::design::verdict::reference_rms_counts;
 use servolab::export::controller_files::MFile;
 use servolab::feedback::Loop;
 use servolab::lti::discretize::{Discretization, discretize};
+use servolab::lti::margins::margins;
 use servolab::lti::{Discrete, TransferFunction};
-use servolab::simulate::{
-    ClosedLoopRun, LoopMetrics, LoopOptions, LoopSamples, Outcome, simulate_closed_loop,
-};
+use servolab::simulate::{ClosedLoopRun, LoopOptions, LoopSamples, Outcome, simulate_closed_loop};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::{ControllerArgs, PlantArgs, SimulateArgs};
+use crate::commands::show;
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let plant = plant_from_args(&args.plant)?;
@@ -31,6 +34,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let run = simulate_closed_loop(&plant, &sampled, &reference.position_counts, &options)
         .context("cannot simulate the loop")?;
     let stability = LinearStability::of(&plant, &controller)?;
+    let figures = LoopFigures::of(&plant, &controller, &reference.position_counts, &options)?;
+    let missed = figures.missed_specs(stability, &run, &reference.position_counts, &options);
     let predicted = match &args.controller.controller_file {
         Some(path) => MFile::read(path)?.predicted_rms_error_counts,
         None => None,
@@ -40,23 +45,33 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         let mut report =
             JsonReport::new(&plant, &controller, &options, &run, stability, args.samples)?;
         report.predicted_rms_error_counts = predicted;
+        report.figures = Some(figures);
+        report.missed_specs = show::flags(&missed);
         serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        print_text(&mut out, &plant, &controller, &options, &run, args.samples)?;
-        if let Some(rms) = predicted {
-            writeln!(
-                out,
-                "predicted   {rms:.4} counts (stated in the controller file)"
-            )?;
+        print_text(&mut out, &plant, &controller, &options, &run, &missed)?;
+        writeln!(
+            out,
+            "stability   {} (largest closed-loop pole magnitude {}){}",
+            if stability.closed_loop_stable {
+                "stable"
+            } else {
+                "UNSTABLE"
+            },
+            show::number(stability.closed_loop_spectral_radius, 5),
+            show::beside(&missed, Spec::Stability)
+        )?;
+        figures.write(&mut out, &missed)?;
+        show::write_specs_line(
+            &mut out,
+            &missed,
+            "stable, GM, PM, Ms, chatter, saturation, peak |v|, the beam moves",
+        )?;
+        if args.samples {
+            print_samples(&mut out, &run.samples)?;
         }
-        if !stability.closed_loop_stable {
-            writeln!(
-                out,
-                "stability   UNSTABLE: the linear closed loop has a pole at |z| = {:.4}",
-                stability.closed_loop_spectral_radius
-            )?;
-        }
+        show::write_predicted(&mut out, predicted)?;
     }
     out.flush()?;
     if let Outcome::Diverged { at_sample } = run.outcome {
@@ -92,6 +107,95 @@ impl LinearStability {
             closed_loop_stable: s.stable,
             closed_loop_spectral_radius: s.spectral_radius,
         })
+    }
+}
+
+/// The loop's margins on the plant and its sensitivity peak, as `servolab design` judges them.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct LoopFigures {
+    /// Minimum |gain margin|, dB (`None`: infinite).
+    gain_margin_db: Option<f64>,
+    /// Minimum phase margin, degrees (`None`: |L| never crosses 1).
+    phase_margin_deg: Option<f64>,
+    /// Sensitivity peak Ms = max |1/(1 + L)| on the tuner's frequency grid.
+    sensitivity_peak: f64,
+}
+
+impl LoopFigures {
+    fn of(
+        plant: &TransferFunction<Discrete>,
+        controller: &Controller,
+        reference: &[f64],
+        options: &LoopOptions,
+    ) -> Result<Self> {
+        let the_loop = Loop::at_plant_rate(controller, plant)?;
+        let m = margins(the_loop.loop_gain()).context("cannot compute the loop's margins")?;
+        let tune = TuneOptions::for_plant(controller.kind(), plant, reference)?;
+        let score = score_design(
+            std::slice::from_ref(plant),
+            reference,
+            options,
+            &tune,
+            controller,
+        )
+        .context("cannot compute the loop's sensitivity peak")?;
+        Ok(LoopFigures {
+            gain_margin_db: m.gain_margin.map(|g| g.gain_margin_db),
+            phase_margin_deg: m.phase_margin.map(|p| p.phase_margin_deg),
+            sensitivity_peak: score.sensitivity_peak,
+        })
+    }
+
+    /// Every specification missed: these figures and the run's, with the default limits and
+    /// the command limit as the peak's.
+    fn missed_specs(
+        &self,
+        stability: LinearStability,
+        run: &ClosedLoopRun,
+        reference: &[f64],
+        options: &LoopOptions,
+    ) -> Vec<MissedSpec> {
+        let m = run.metrics.as_ref();
+        let figures = SpecFigures {
+            closed_loop_stable: Some(stability.closed_loop_stable),
+            gain_margin_db: self.gain_margin_db,
+            phase_margin_deg: self.phase_margin_deg,
+            sensitivity_peak: Some(self.sensitivity_peak),
+            chatter_v: m.map(|m| m.chatter_v),
+            saturated_fraction: m.map(|m| m.saturated_fraction),
+            peak_command_v: m.map(|m| m.peak_command_v),
+            rms_and_reference_rms_counts: m
+                .map(|m| (m.rms_error_counts, reference_rms_counts(reference))),
+        };
+        missed_specs(&figures, &show::limits_for(options.command_limit_v))
+    }
+
+    fn write(&self, out: &mut impl Write, missed: &[MissedSpec]) -> Result<()> {
+        match self.gain_margin_db {
+            Some(g) => writeln!(
+                out,
+                "GM          {} dB{}",
+                show::number(g, 4),
+                show::beside(missed, Spec::GainMargin)
+            )?,
+            None => writeln!(out, "GM          infinite")?,
+        }
+        match self.phase_margin_deg {
+            Some(p) => writeln!(
+                out,
+                "PM          {}°{}",
+                show::number(p, 4),
+                show::beside(missed, Spec::PhaseMargin)
+            )?,
+            None => writeln!(out, "PM          none (|L| never crosses 1)")?,
+        }
+        writeln!(
+            out,
+            "Ms          {}{}",
+            show::number(self.sensitivity_peak, 4),
+            show::beside(missed, Spec::SensitivityPeak)
+        )?;
+        Ok(())
     }
 }
 
@@ -189,6 +293,10 @@ struct JsonReport<'a> {
     chatter_v: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     predicted_rms_error_counts: Option<f64>,
+    #[serde(flatten)]
+    figures: Option<LoopFigures>,
+    /// Every specification missed (`[]`: none).
+    missed_specs: Vec<show::Flag>,
     #[serde(skip_serializing_if = "Option::is_none")]
     samples: Option<&'a servolab::simulate::LoopSamples>,
 }
@@ -216,6 +324,8 @@ impl<'a> JsonReport<'a> {
             saturated_fraction: m.map(|m| m.saturated_fraction),
             chatter_v: m.map(|m| m.chatter_v),
             predicted_rms_error_counts: None,
+            figures: None,
+            missed_specs: Vec::new(),
             samples: samples.then_some(&run.samples),
         })
     }
@@ -227,12 +337,12 @@ fn print_text(
     controller: &Controller,
     options: &LoopOptions,
     run: &ClosedLoopRun,
-    samples: bool,
+    missed: &[MissedSpec],
 ) -> Result<()> {
     let d = controller.transfer_function(plant.sample_time_s())?;
-    writeln!(out, "plant       G(z) = {plant}")?;
-    writeln!(out, "controller  {controller}")?;
-    writeln!(out, "            D(z) = {d}")?;
+    writeln!(out, "plant       G(z) = {}", show::transfer_function(plant))?;
+    writeln!(out, "controller  {}", show::controller(controller))?;
+    writeln!(out, "            D(z) = {}", show::transfer_function(&d))?;
     writeln!(
         out,
         "reference   {} samples over {:.2} s",
@@ -242,7 +352,7 @@ fn print_text(
     match (&run.outcome, &run.metrics) {
         (Outcome::Completed, Some(m)) => {
             writeln!(out, "outcome     completed")?;
-            print_metrics(out, m, options.command_limit_v)?;
+            show::write_run_figures(out, m, options.command_limit_v, "RMS error", missed)?;
         }
         (Outcome::Diverged { at_sample }, _) => {
             writeln!(
@@ -252,27 +362,6 @@ fn print_text(
         }
         (Outcome::Completed, None) => bail!("a completed run without metrics (a bug)"),
     }
-    if samples {
-        print_samples(out, &run.samples)?;
-    }
-    Ok(())
-}
-
-/// The figures of a completed run, one per line.
-pub fn print_metrics(out: &mut impl Write, m: &LoopMetrics, command_limit_v: f64) -> Result<()> {
-    writeln!(out, "RMS error   {:.4} counts", m.rms_error_counts)?;
-    writeln!(out, "max |e|     {:.4} counts", m.max_abs_error_counts)?;
-    writeln!(
-        out,
-        "peak |v|    {:.4} V (limit ±{} V)",
-        m.peak_command_v, command_limit_v
-    )?;
-    writeln!(
-        out,
-        "saturated   {:.1} % of samples",
-        100.0 * m.saturated_fraction
-    )?;
-    writeln!(out, "chatter     {:.4} V", m.chatter_v)?;
     Ok(())
 }
 

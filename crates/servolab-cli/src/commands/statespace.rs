@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
+use servolab::design::specs::MissedSpec;
 use servolab::lti::TransferFunction;
+use servolab::pipeline::state_space::StateSpaceStructure;
 use servolab::simulate::LoopMetrics;
 use servolab::statespace::analysis::RankReport;
 use servolab::statespace::controller::StateSpaceController;
@@ -26,6 +28,7 @@ use servolab::statespace::{ComplexValue, StateSpace, matrix_rows, mfile};
 use servolab::trajectory::{TrajectorySpec, build_trajectory};
 
 use crate::args::PlantArgs;
+use crate::commands::show;
 use crate::parse;
 
 /// Arguments of `servolab statespace`.
@@ -204,16 +207,95 @@ pub fn run(args: &StatespaceArgs) -> Result<()> {
         Some(dir) => Some(write_file(args, dir, &d, run.metrics.rms_error_counts)?),
         None => None,
     };
-    let report = Report::new(&d, &run.metrics, args.limit_v, written);
+    let gain = if args.lqr { "LQR" } else { "pole placement" };
+    let mut report = Report::new(&d, &run.metrics, args.limit_v, written);
+    report.design = design_name(&d, Some(gain));
+    let missed = show::run_specs(
+        &run.metrics,
+        &reference.position_counts,
+        &show::limits_for(args.limit_v),
+    );
+    report.missed_specs = show::flags(&missed);
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        print_text(&mut out, &report)?;
+        print_text(&mut out, &report, &missed)?;
     }
     out.flush()?;
     Ok(())
+}
+
+/// Which Part II design this is, in the words of the report's Part II section and of
+/// `summary.json`'s `structure`: the gain (`gain`, when known: a lab file does not say), how
+/// the reference enters, integral action and the estimator.
+pub(crate) fn design_name(d: &Design, gain: Option<&str>) -> String {
+    let estimator = d.estimator.as_ref().map(|e| (e.kind, e.kalman.is_some()));
+    structure_words(
+        gain,
+        d.feedforward,
+        d.friction_feedforward_v,
+        d.integral.map(|(_, aw)| aw),
+        estimator,
+    )
+}
+
+/// [`design_name`] of a Part II design of `servolab run`, from its `structure`.
+pub(crate) fn structure_name(s: &StateSpaceStructure) -> String {
+    let estimator = (s.estimator != EstimatorKind::None)
+        .then(|| (s.estimator, s.estimator_source.contains("Kalman")));
+    structure_words(
+        Some(s.method_name()),
+        s.feedforward,
+        s.friction_feedforward_v,
+        s.integral,
+        estimator,
+    )
+}
+
+/// `pole placement; trajectory + friction feed-forward (0.15 V); integral action (conditional
+/// integration); current estimator (Kalman)`.
+fn structure_words(
+    gain: Option<&str>,
+    feedforward: Feedforward,
+    friction_v: Option<f64>,
+    integral: Option<AntiWindup>,
+    estimator: Option<(EstimatorKind, bool)>,
+) -> String {
+    let mut words: Vec<String> = gain.map(str::to_string).into_iter().collect();
+    words.push(match (feedforward, friction_v) {
+        (Feedforward::Nbar, _) => "N̄ (u = N̄ r − K x̂)".into(),
+        (Feedforward::Trajectory, None) => "trajectory feed-forward".into(),
+        (Feedforward::Trajectory, Some(f)) => format!(
+            "trajectory + friction feed-forward ({} V)",
+            show::number(f, 3)
+        ),
+    });
+    words.extend(integral.map(|aw| match aw {
+        AntiWindup::ConditionalIntegration => {
+            "integral action (conditional integration)".to_string()
+        }
+        AntiWindup::None => "integral action (no anti-windup)".to_string(),
+    }));
+    words.push(match estimator {
+        None => "full-state feedback (no estimator)".into(),
+        Some((kind, kalman)) => format!(
+            "{} estimator ({})",
+            estimator_name(kind),
+            if kalman { "Kalman" } else { "placed poles" }
+        ),
+    });
+    words.join("; ")
+}
+
+fn estimator_name(kind: EstimatorKind) -> &'static str {
+    match kind {
+        EstimatorKind::None => "no",
+        EstimatorKind::Prediction => "prediction",
+        EstimatorKind::Current => "current",
+        EstimatorKind::Reduced => "reduced-order",
+    }
 }
 
 /// The plant in physical states [y, ẏ, …] (from a constant-numerator G(s)), in position/velocity
@@ -354,6 +436,8 @@ struct EstimatorReport {
 
 #[derive(Debug, Serialize)]
 struct Report {
+    /// Which design this is ([`design_name`]).
+    design: String,
     structure: String,
     state_names: Vec<String>,
     phi: Vec<Vec<f64>>,
@@ -372,6 +456,8 @@ struct Report {
     estimator: Option<EstimatorReport>,
     trajectory: LoopMetrics,
     command_limit_v: f64,
+    /// Every specification missed on the design model (`[]`: none).
+    missed_specs: Vec<show::Flag>,
     file: Option<PathBuf>,
 }
 
@@ -391,6 +477,7 @@ impl Report {
             poles: e.poles.clone(),
         });
         Report {
+            design: String::new(),
             structure: mfile::structure_text(d),
             state_names: d.plant.state_names.clone(),
             phi: matrix_rows(&d.plant.phi),
@@ -409,6 +496,7 @@ impl Report {
             estimator,
             trajectory: *metrics,
             command_limit_v,
+            missed_specs: Vec::new(),
             file,
         }
     }
@@ -418,34 +506,56 @@ fn poles_text(poles: &[ComplexValue]) -> String {
     let items: Vec<String> = poles
         .iter()
         .map(|p| {
+            let re = show::number(p.re, 6);
             if p.im == 0.0 {
-                format!("{:.6}", p.re)
+                re
             } else {
-                format!("{:.6}{:+.6}j", p.re, p.im)
+                let im = show::number(p.im.abs(), 6);
+                format!("{re}{}{im}j", if p.im < 0.0 { '−' } else { '+' })
             }
         })
         .collect();
     items.join(", ")
 }
 
-fn print_text(out: &mut impl Write, r: &Report) -> Result<()> {
+/// `[1.2345, −6.789×10⁻³]`: a gain vector in the report's format.
+fn vector_text(values: &[f64]) -> String {
+    let items: Vec<String> = values.iter().map(|&v| show::number(v, 6)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn print_text(out: &mut impl Write, r: &Report, missed: &[MissedSpec]) -> Result<()> {
+    writeln!(out, "design      {}", r.design)?;
     writeln!(out, "structure   {}", r.structure)?;
     writeln!(out, "states      {}", r.state_names.join(", "))?;
-    writeln!(out, "K           {:?}", r.k)?;
+    writeln!(out, "K           {}", vector_text(&r.k))?;
     if let Some(ki) = r.ki {
-        writeln!(out, "Ki          {ki:?}")?;
+        writeln!(out, "Ki          {}", show::number(ki, 6))?;
     }
     writeln!(
         out,
-        "Nbar        {:?}  (Nx {:?}, Nu {:?}, Nv {:?})",
-        r.nbar, r.nx, r.nu, r.nv
+        "Nbar        {}  (Nx {}, Nu {}, Nv {})",
+        show::number(r.nbar, 6),
+        vector_text(&r.nx),
+        show::number(r.nu, 6),
+        vector_text(&r.nv)
     )?;
     writeln!(out, "poles       {}", poles_text(&r.closed_loop_poles))?;
     if let Some(e) = &r.estimator {
-        writeln!(out, "L           {:?}  ({})", e.gain, e.gain_meaning)?;
+        writeln!(
+            out,
+            "L           {}  ({})",
+            vector_text(&e.gain),
+            e.gain_meaning
+        )?;
         writeln!(out, "est. poles  {}", poles_text(&e.poles))?;
     }
-    super::simulate::print_metrics(out, &r.trajectory, r.command_limit_v)?;
+    show::write_run_figures(out, &r.trajectory, r.command_limit_v, "RMS error", missed)?;
+    show::write_specs_line(
+        out,
+        missed,
+        "chatter, saturation, peak |v|, the beam moves, on the design model",
+    )?;
     if let Some(path) = &r.file {
         writeln!(out, "wrote       {}", path.display())?;
     }
