@@ -63,5 +63,5 @@ fn data_at_twenty_milliseconds_runs_on_one_time_base() {
     let stderr = run_fails(&["lab", "evaluate", m_arg], "0.02 s");
     assert!(stderr.contains("0.04 s"), "{stderr}");
     let grade_printed = run_ok(&["lab", "evaluate", m_arg, "--rig", rig_arg]);
-    assert!(grade_printed.contains("RMS error"), "{grade_printed}");
+    assert!(grade_printed.contains("lab RMS"), "{grade_printed}");
 }

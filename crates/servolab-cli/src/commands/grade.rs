@@ -175,6 +175,7 @@ fn grade(
         .with_context(|| format!("cannot evaluate {name} on the rig"))?;
     let m = lab.metrics;
     let diverged = !(m.rms_error_counts.is_finite() && m.peak_command_v.is_finite());
+    let missed = show::run_specs(&m, reference, limits);
     let verdict = verdict(
         diverged,
         lab.travel.exceeded,
@@ -196,7 +197,11 @@ fn grade(
         missed_specs: Vec::new(),
         missed_words: Vec::new(),
     }
-    .with_missed(&show::run_specs(&m, reference, limits)))
+    .with_missed(if diverged {
+        &[] // a diverged run has no figures to judge: its verdict says so
+    } else {
+        &missed
+    }))
 }
 
 /// The verdict of the module doc, for a file that was read and run.
