@@ -24,7 +24,13 @@ with s = y (free, order n, n input terms) or s = dy (integrator imposed, n-1 den
 n input terms); first = n (and at least 2 for the Coulomb term). It also refines the order-2
 imposed structures by output error with scipy.optimize.least_squares (Levenberg-Marquardt,
 tolerances 1e-15) from the lstsq estimate: the free-run simulation of the same equation from the
-measured first samples, the position the running sum of the simulated dy from y(first - 1).
+measured first samples, the position the running sum of the simulated dy from y(first - 1). In
+that simulation the Coulomb column takes its signs from the simulated velocity (servolab's
+output error): sigma(k) = sgn(v + c sigma(k-1)/2) with v the simulated dy(k) without friction
+(the same dead band), w(k) = (sigma(k) + sigma(k-1))/2; the measured signs before `first`.
+That criterion jumps where a sign changes, so its optimum is a point of a piecewise-smooth
+surface: the fixture also records the sum of squared simulation errors ("sse") at scipy's
+optimum, which servolab's simulation must reproduce at those parameters.
 
 Run from the repository root:  python3 tools/oracles/friction_oracle.py
 Writes:                        crates/servolab/tests/fixtures/friction_oracle.json
@@ -106,15 +112,27 @@ def lstsq(u, y, variant, n, term):
     return theta, na
 
 
-def oe_residuals(theta, u, y, n, first, w):
+def sign(dy):
+    return 0.0 if abs(dy) <= DEAD_BAND else float(np.sign(dy))
+
+
+def oe_residuals(theta, u, y, n, first, w, term):
     na = n - 1
     a, b, c = theta[:na], theta[na:na + n], theta[-1]
     dy = np.diff(y, prepend=y[0])
     s = dy.copy()
+    # Measured signs before the simulation starts; the simulated velocity's from `first` on.
+    sigma = np.array([0.0] + [sign(d) for d in dy[1:]])
     out = []
     y_hat = y[first - 1]
     for k in range(first, len(y)):
-        v = sum(a[i] * s[k - 1 - i] for i in range(na)) + sum(b[j] * u[k - 1 - j] for j in range(n)) + c * w[k]
+        v = sum(a[i] * s[k - 1 - i] for i in range(na)) + sum(b[j] * u[k - 1 - j] for j in range(n))
+        if term == "coulomb":
+            # sigma(k) from the simulated dy predicted with the previous interval's friction.
+            sigma[k] = sign(v + c * 0.5 * sigma[k - 1])
+            v += c * 0.5 * (sigma[k] + sigma[k - 1])
+        else:
+            v += c * w[k]
         s[k] = v
         y_hat += v
         out.append(y[k] - y_hat)
@@ -124,7 +142,8 @@ def oe_residuals(theta, u, y, n, first, w):
 def oe_imposed(u, y, n, term, start):
     _, _, _, first, w = regression(u, y, "imposed", n, term)
     result = optimize.least_squares(
-        oe_residuals, start, args=(u, y, n, first, w), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000
+        oe_residuals, start, args=(u, y, n, first, w, term), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15,
+        max_nfev=20000
     )
     return result.x
 
@@ -141,8 +160,10 @@ def main():
                              "a": theta[:na].tolist(), "b": theta[na:na + n].tolist(), "c": float(theta[-1])})
         theta, na = lstsq(u, y, "imposed", 2, term)
         x = oe_imposed(u, y, 2, term, theta)
+        _, _, _, first, w = regression(u, y, "imposed", 2, term)
+        sse = float(np.sum(oe_residuals(x, u, y, 2, first, w, term) ** 2))
         fits.append({"data": name, "method": "oe", "variant": "imposed", "order": 2, "friction": term,
-                     "a": x[:1].tolist(), "b": x[1:3].tolist(), "c": float(x[-1])})
+                     "a": x[:1].tolist(), "b": x[1:3].tolist(), "c": float(x[-1]), "sse": sse})
     fixture = {
         "source": "tools/oracles/friction_oracle.py",
         "sample_time_s": T,

@@ -123,7 +123,8 @@ pub enum ExperimentInputArg {
     Brief,
     /// ±1 V random binary and 0.5 V normal around 0.6 V·sin(2πt/10 s), the 1.5 V step.
     ZeroMean,
-    /// A PD holds the beam at 0; the zero-mean signals and a 1.5 V step added to its command.
+    /// A PD holds the beam at 0; the zero-mean signals ×1.5 (no bias) and a 1.5 V step added to
+    /// its command (identify these data with the --feedback the command prints).
     ClosedLoop,
 }
 
@@ -405,7 +406,8 @@ pub enum FrictionArg {
     Auto,
     /// A constant term (one-way rotation).
     Offset,
-    /// c·sgn(velocity) (mean of the last two samples' signs), rest within 1 count per sample.
+    /// c·sgn(velocity) (mean of the last two samples' signs; the measured velocity for ARX, the
+    /// simulated one for output error), rest within 1 count per sample.
     Coulomb,
     /// No friction term.
     None,
@@ -453,6 +455,16 @@ pub struct IdentifyArgs {
     /// k, t and T may be absent (k = 0, 1, …; t = k·T; T from the time vector).
     #[arg(long = "var", value_name = "SEED=FILE,...", value_parser = parse::variable_map)]
     pub variables: Option<servolab::data::VariableMap>,
+    /// Closed-loop data: the known controller D(z) that held the beam at 0 (e = -y) while the
+    /// test signal was added to its command, as FORM:NAME=VALUE,... (e.g. pd:b=-0.88235,K=0.017,
+    /// which `servolab lab experiment --input closed-loop` prints). Output error then fits each
+    /// model inside that loop, driven by the test signal recovered from u, y and D (the
+    /// indirect method); without it the data are treated as open loop.
+    #[arg(long, value_name = "FORM:NAME=VALUE,...", allow_hyphen_values = true)]
+    pub feedback: Option<String>,
+    /// The command limit of the closed-loop experiment, ± V (a clipped command is an error).
+    #[arg(long, default_value_t = 4.0, requires = "feedback")]
+    pub feedback_limit_v: f64,
     /// The rule's tolerance: how many fit points below the best a candidate may be.
     #[arg(long, default_value_t = 2.0)]
     pub tolerance_pct: f64,

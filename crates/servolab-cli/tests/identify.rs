@@ -359,3 +359,79 @@ fn run_with_other_experiment_names_names_the_config_fix() {
         out_dir.display()
     );
 }
+
+/// The text prints, per model, the same sentences as the JSON's table rows (and the report's
+/// words table): why the model is or is not physically sensible, what its residual tests mean.
+#[test]
+fn text_prints_every_models_sentences_as_in_the_json() {
+    let (_dir, data) = data_in_temporary_dir();
+    let args = ["identify", data.to_str().unwrap(), "--orders", "1..3"];
+    let text = servolab().args(args).assert().success();
+    let text = String::from_utf8(text.get_output().stdout.clone()).unwrap();
+    let json = servolab().args(args).arg("--json").assert().success();
+    let v: serde_json::Value = serde_json::from_slice(&json.get_output().stdout).unwrap();
+    let table = v["identification"]["table"].as_array().unwrap();
+    assert_eq!(table.len(), 12, "orders 1..3, free and imposed, ARX and OE");
+    assert!(text.contains("in words, per model:"), "{text}");
+    for row in table {
+        let label = row["label"].as_str().unwrap();
+        let sensible = row["sensible_in_words"].as_str().unwrap();
+        let residuals = row["residuals_in_words"].as_str().unwrap();
+        assert!(sensible.starts_with("sensible") || sensible.starts_with("not sensible"));
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(&format!("{label} ")) && l.contains(sensible))
+            .unwrap_or_else(|| panic!("no sentence line for {label} in:\n{text}"));
+        assert!(line.contains(residuals), "{label}: {line}");
+    }
+}
+
+/// Closed-loop rig data: `lab experiment --input closed-loop` prints the `--feedback` to give,
+/// and `identify` with it says it used the indirect method (text and JSON); a clipped command or
+/// a malformed controller is a clear error.
+#[test]
+fn closed_loop_data_are_identified_by_the_indirect_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data.mat");
+    let out = servolab()
+        .args(["lab", "experiment", "--input", "closed-loop", "-o"])
+        .arg(&data)
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let feedback = text
+        .split("--feedback ")
+        .nth(1)
+        .and_then(|rest| rest.split('`').next())
+        .unwrap_or_else(|| panic!("no --feedback hint in:\n{text}"))
+        .to_string();
+    assert!(feedback.starts_with("pd:b="), "{feedback}");
+    let args = ["identify", data.to_str().unwrap(), "--orders", "2..2"];
+    let out = servolab()
+        .args(args)
+        .args(["--feedback", &feedback])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.contains("closed loop, indirect method"), "{text}");
+    let out = servolab()
+        .args(args)
+        .args(["--feedback", &feedback, "--json"])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let id = &v["identification"];
+    assert_eq!(id["feedback"]["kind"], "known_controller");
+    assert!(id["method"].as_str().unwrap().contains("indirect"));
+    let open = servolab().args(args).arg("--json").assert().success();
+    let v: serde_json::Value = serde_json::from_slice(&open.get_output().stdout).unwrap();
+    assert_eq!(v["identification"]["feedback"]["kind"], "open_loop");
+    // The test signals reach about ±2 V: a 1 V limit means clipped commands.
+    assert_fails_with(
+        &["--feedback", &feedback, "--feedback-limit-v", "1"],
+        Some(&data),
+        &["sits at the limit", "smaller test signal"],
+    );
+    assert_fails_with(&["--feedback", "pd"], Some(&data), &["FORM:NAME=VALUE"]);
+    assert_fails_with(&["--feedback", "pq:K=1"], Some(&data), &["--feedback"]);
+}

@@ -1,22 +1,29 @@
 //! The friction structures (offset, Coulomb) against an independent fit, and on the virtual rig
-//! with its dry friction on and off.
+//! with its dry friction on and off, for every experiment kind (the brief's, zero-mean, closed
+//! loop by the indirect method).
 //!
 //! Fixture: `tests/fixtures/friction_oracle.json`, written by `tools/oracles/friction_oracle.py`
 //! (Python 3.11.7, numpy 2.4.6, scipy 1.17.1; versions also recorded in the file): two
 //! 501-sample data sets from the ZOH of G1 with a −0.15 V input offset (one-way rotation) and
 //! with −0.15 sgn(velocity) V (reversing), noise and integer rounding. ARX: numpy `lstsq` (LAPACK
-//! gelsd), tolerance 1e-9 relative per coefficient. OE: scipy `least_squares` (LM, tolerances
-//! 1e-15) from the same start, tolerance 1e-5 relative (both stop on a relative cost change, so
-//! the parameters agree to about the square root of the cost tolerance; measured: 1.9e-6 on
-//! the Coulomb model's b2, the worst).
+//! gelsd), tolerance 1e-9 relative per coefficient. OE with the offset: scipy `least_squares`
+//! (LM, tolerances 1e-15) from the same start, tolerance 1e-5 relative (both stop on a relative
+//! cost change, so the parameters agree to about the square root of the cost tolerance). OE
+//! with the Coulomb term: see [`coulomb_output_error_matches`].
 
 use serde::Deserialize;
+use servolab::identify::FittedModel;
+use servolab::identify::validate::{Simulated, lag_form, simulate_coulomb};
 use servolab::identify::{
-    FrictionTerm, IdentifyOptions, ImposedInputTerms, ModelStructure, OeOptions, Segment, fit_arx,
-    identify, refine_output_error,
+    Feedback, FrictionTerm, Identification, IdentifyOptions, ImposedInputTerms, ModelStructure,
+    OeOptions, Segment, fit_arx, identify, refine_output_error,
 };
-use servolab::lab::experiment::{ExperimentDesign, run_experiments};
+use servolab::lab::experiment::{
+    ExperimentDesign, ExperimentKind, closed_loop_feedback, run_experiments, run_experiments_of,
+    run_lab_experiments_of,
+};
 use servolab::lab::rig::{DryFriction, RigParameters};
+use servolab::lti::TransferFunction;
 
 #[derive(Deserialize)]
 struct Set {
@@ -40,6 +47,8 @@ struct Fit {
     a: Vec<f64>,
     b: Vec<f64>,
     c: f64,
+    /// Sum of squared simulation errors at the optimum (output error only).
+    sse: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -86,6 +95,10 @@ fn offset_and_coulomb_fits_match_numpy_and_scipy() {
         }
         .with_friction(term);
         let arx = fit_arx(&[segment], &structure, t).unwrap();
+        if fit.method == "oe" && term == FrictionTerm::Coulomb {
+            coulomb_output_error_matches(fit, &segment, &arx, t);
+            continue;
+        }
         let (ours, tolerance) = if fit.method == "arx" {
             (arx, 1e-9)
         } else {
@@ -115,6 +128,38 @@ fn offset_and_coulomb_fits_match_numpy_and_scipy() {
     }
 }
 
+/// Output error with the Coulomb term (signs from the simulated velocity) against scipy's: the
+/// criterion jumps where a sign changes, so two Levenberg–Marquardt runs stop at different
+/// points of a piecewise-smooth surface. Checked instead: servolab's simulation at scipy's
+/// optimum gives scipy's squared error to 1e-9 (the same regressor and recursion, computed
+/// independently), and servolab's own optimum is within 2 % of scipy's cost (measured: 1.2 %
+/// above it).
+fn coulomb_output_error_matches(fit: &Fit, segment: &Segment<'_>, arx: &FittedModel, t: f64) {
+    let (u, y) = (segment.input_v, segment.output_counts);
+    let a1 = fit.a[0];
+    // The imposed order 2: (1 − z⁻¹)(1 − a'1 z⁻¹) = 1 − (1 + a'1) z⁻¹ + a'1 z⁻².
+    let plant = TransferFunction::from_arx(&[1.0 + a1, -a1], &fit.b, t).unwrap();
+    let form = lag_form(&plant).unwrap();
+    let first = 2;
+    let sim = simulate_coulomb(&form, y, u, (fit.c, y), first, Simulated::Position);
+    let sse: f64 = (first..y.len()).map(|k| (y[k] - sim[k]).powi(2)).sum();
+    let oracle = fit.sse.unwrap();
+    assert!(
+        (sse / oracle - 1.0).abs() < 1e-9,
+        "simulation at scipy's optimum: servolab {sse}, scipy {oracle}"
+    );
+    let options = OeOptions {
+        max_iterations: 500,
+        relative_tolerance: 1e-14,
+    };
+    let ours = refine_output_error(&[*segment], arx, t, &options).unwrap();
+    let ours_sse = ours.criteria.loss * ours.criteria.rows as f64;
+    assert!(
+        ours_sse <= 1.02 * oracle,
+        "servolab's optimum {ours_sse}, scipy's {oracle}"
+    );
+}
+
 /// The rig's true velocity gain K of K/(s(s + p)): Ka·Kt/J · 4000/2π (the rig file).
 fn true_k(rig: &RigParameters) -> f64 {
     rig.amplifier.gain_a_per_v * rig.motor.torque_constant_n_m_per_a / rig.motor.inertia_kg_m2
@@ -126,31 +171,111 @@ fn true_coulomb_v(rig: &RigParameters) -> f64 {
     rig.friction.coulomb_n_m / (rig.motor.torque_constant_n_m_per_a * rig.amplifier.gain_a_per_v)
 }
 
+/// The identification of `kind`'s experiments on `rig` with `seed` (closed-loop data by the
+/// indirect method, with the experiment's known PD).
+fn identify_kind(kind: ExperimentKind, rig: &RigParameters, seed: u64) -> Identification {
+    let set = run_experiments_of(kind, rig, &ExperimentDesign::default(), seed).unwrap();
+    let feedback = match kind {
+        ExperimentKind::ClosedLoop => closed_loop_feedback(),
+        ExperimentKind::Brief | ExperimentKind::ZeroMean => Feedback::OpenLoop,
+    };
+    let options = IdentifyOptions {
+        feedback,
+        ..IdentifyOptions::default()
+    };
+    identify(&set, &options).unwrap()
+}
+
+/// The recommended model's K of K/(s(s + p)) and p, after checking it has no real zero above 1.
+fn k_and_p(id: &Identification, what: &str) -> (f64, f64) {
+    let m = id.recommended();
+    assert!(
+        m.zeros_z.iter().all(|z| z.im != 0.0 || z.re <= 1.0),
+        "{what}: {} zeros {:?}",
+        m.label,
+        m.zeros_z
+    );
+    let tau = m.reading.time_constant_s.unwrap();
+    (
+        m.reading.velocity_gain_counts_per_s_per_v.unwrap() / tau,
+        1.0 / tau,
+    )
+}
+
+/// K within 1 % of `rig`'s, p within 2 %, no real zero above 1, the mode model at 7.5 Hz ± 1 %,
+/// and the method the identification says it used; returns the identification.
+fn check_acceptance(kind: ExperimentKind, rig: &RigParameters) -> Identification {
+    let p_true = rig.friction.viscous_n_m_s_per_rad / rig.motor.inertia_kg_m2;
+    let id = identify_kind(kind, rig, 0);
+    let what = format!("{kind:?} ({})", id.recommendation.label);
+    let (k, p) = k_and_p(&id, &what);
+    assert!((k / true_k(rig) - 1.0).abs() < 0.01, "{what}: K = {k}");
+    assert!((p / p_true - 1.0).abs() < 0.02, "{what}: p = {p}");
+    let mode = id.mode_model().expect("the data show the beam mode");
+    let hz = mode.reading.modes[0].natural_frequency_hz;
+    assert!((hz / 7.5 - 1.0).abs() < 0.01, "{what}: mode {hz} Hz");
+    let closed = kind == ExperimentKind::ClosedLoop;
+    assert_eq!(
+        id.method.contains("indirect"),
+        closed,
+        "{what}: {}",
+        id.method
+    );
+    id
+}
+
+/// Acceptance of the friction issue on the default rig, seed 0, for the open-loop experiment
+/// kinds ([`check_acceptance`], and the Coulomb level within 15 %).
 #[test]
 fn default_rig_reads_back_k_p_coulomb_and_the_mode() {
     let rig = RigParameters::default();
-    let set = run_experiments(&rig, &ExperimentDesign::default(), 0).unwrap();
-    let id = identify(&set, &IdentifyOptions::default()).unwrap();
-    let m = id.recommended();
-    let r = &m.reading;
-    let tau = r.time_constant_s.unwrap();
-    let k = r.velocity_gain_counts_per_s_per_v.unwrap() / tau;
-    // Acceptance of the friction issue: K within 1 %, p within 2 %, Coulomb within 15 %.
-    assert!((k / true_k(&rig) - 1.0).abs() < 0.01, "K = {k}");
-    assert!((1.0 / tau / 0.4 - 1.0).abs() < 0.02, "p = {}", 1.0 / tau);
-    assert!(
-        m.zeros_z.iter().all(|z| z.im != 0.0 || z.re <= 1.0),
-        "{:?}",
-        m.zeros_z
-    );
-    let coulomb = id.friction.coulomb_v.unwrap();
-    assert!(
-        (coulomb / true_coulomb_v(&rig) - 1.0).abs() < 0.15,
-        "{coulomb}"
-    );
-    let mode = id.mode_model().expect("the data show the beam mode");
-    let hz = mode.reading.modes[0].natural_frequency_hz;
-    assert!((hz / 7.5 - 1.0).abs() < 0.01, "{hz}");
+    for kind in [ExperimentKind::Brief, ExperimentKind::ZeroMean] {
+        let id = check_acceptance(kind, &rig);
+        let coulomb = id.friction.coulomb_v.unwrap();
+        assert!(
+            (coulomb / true_coulomb_v(&rig) - 1.0).abs() < 0.15,
+            "{kind:?}: Coulomb {coulomb} V"
+        );
+    }
+}
+
+/// The closed-loop experiment by the indirect method, on the default rig with its dry friction
+/// off: within the acceptance ([`check_acceptance`]). With the dry friction on it is not (the
+/// beam held near 0 reverses and sticks often; measured at seed 0: p about 3 times too high).
+#[test]
+fn closed_loop_data_identify_by_the_indirect_method_without_dry_friction() {
+    let mut rig = RigParameters::default();
+    rig.friction.dry = DryFriction::None;
+    check_acceptance(ExperimentKind::ClosedLoop, &rig);
+}
+
+/// The closed-loop experiment keeps the beam inside its bumpers (±1500 counts) and its command
+/// inside ±4 V (unclipped, so the indirect method sees the test signal) on the default rig and
+/// on rigs varied by 20 %, seeds 1–10.
+#[test]
+fn closed_loop_experiment_never_leaves_the_bumpers() {
+    for seed in 0..=10 {
+        let variation = if seed == 0 { 0.0 } else { 0.2 };
+        let lab = run_lab_experiments_of(
+            ExperimentKind::ClosedLoop,
+            &RigParameters::default(),
+            seed,
+            variation,
+        )
+        .unwrap();
+        for e in lab.set.experiments() {
+            let peak = e.input_v().iter().fold(0.0, |m: f64, u| m.max(u.abs()));
+            assert!(peak < 4.0, "seed {seed}: {} commands {peak} V", e.name());
+        }
+        for t in &lab.sidecar.travel {
+            assert!(
+                t.max_abs_counts < 1500.0,
+                "seed {seed}: {} reaches {} counts",
+                t.experiment,
+                t.max_abs_counts
+            );
+        }
+    }
 }
 
 #[test]
@@ -171,25 +296,20 @@ fn friction_free_data_give_a_zero_offset_within_its_uncertainty() {
 
 #[test]
 fn varied_rigs_read_back_their_own_velocity_gain() {
-    // Acceptance: vary = 0.2, seeds 1–10: no real zero above 1; K within 3 % of the varied rig's.
-    for seed in 1..=10 {
-        let rig = RigParameters::default().vary(0.2, seed).unwrap();
-        let set = run_experiments(&rig, &ExperimentDesign::default(), seed).unwrap();
-        let id = identify(&set, &IdentifyOptions::default()).unwrap();
-        let m = id.recommended();
-        let tau = m.reading.time_constant_s.unwrap();
-        let k = m.reading.velocity_gain_counts_per_s_per_v.unwrap() / tau;
-        assert!(
-            (k / true_k(&rig) - 1.0).abs() < 0.03,
-            "seed {seed}: {} K = {k}, rig {}",
-            m.label,
-            true_k(&rig)
-        );
-        assert!(
-            m.zeros_z.iter().all(|z| z.im != 0.0 || z.re <= 1.0),
-            "seed {seed}: {} zeros {:?}",
-            m.label,
-            m.zeros_z
-        );
+    // Acceptance: vary = 0.2, seeds 1–10, the brief's experiments: no real zero above 1; K within
+    // 3 % of the varied rig's. (The zero-mean experiment is not there yet: at seed 3 its
+    // recommended oe6c reads K 3.6 % low with a real zero at 4.06.)
+    for kind in [ExperimentKind::Brief] {
+        for seed in 1..=10 {
+            let rig = RigParameters::default().vary(0.2, seed).unwrap();
+            let id = identify_kind(kind, &rig, seed);
+            let what = format!("{kind:?} seed {seed} ({})", id.recommendation.label);
+            let (k, _) = k_and_p(&id, &what);
+            assert!(
+                (k / true_k(&rig) - 1.0).abs() < 0.03,
+                "{what}: K = {k}, rig {}",
+                true_k(&rig)
+            );
+        }
     }
 }

@@ -4,12 +4,13 @@ use std::io::Write;
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
+use servolab::controller::{Controller, ControllerKind};
 use servolab::data::ExperimentSet;
 use servolab::export::Overwrite;
 use servolab::identify::{
-    ContinuousReading, DataSelection, FittedModel, FrictionChoice, Identification, IdentifiedModel,
-    IdentifyOptions, ImposedInputTerms, Method, OrderRange, OutputErrorRefinement, Role,
-    SampleRange, SelectionRule, TableRow, Traces, Variants, format_complex, identify,
+    ContinuousReading, DataSelection, Feedback, FittedModel, FrictionChoice, Identification,
+    IdentifiedModel, IdentifyOptions, ImposedInputTerms, Method, OrderRange, OutputErrorRefinement,
+    Role, SampleRange, SelectionRule, TableRow, Traces, Variants, format_complex, identify,
 };
 
 use crate::args::{FrictionArg, IdentifyArgs, InputTermsChoice, TracesChoice};
@@ -132,7 +133,40 @@ fn options(args: &IdentifyArgs) -> Result<IdentifyOptions> {
             FrictionArg::Coulomb => FrictionChoice::Coulomb,
             FrictionArg::None => FrictionChoice::None,
         },
+        feedback: feedback(args)?,
         ..IdentifyOptions::default()
+    })
+}
+
+/// `--feedback FORM:NAME=VALUE,...` as the known controller of closed-loop data.
+fn feedback(args: &IdentifyArgs) -> Result<Feedback> {
+    let Some(text) = &args.feedback else {
+        return Ok(Feedback::OpenLoop);
+    };
+    let Some((form, list)) = text.split_once(':') else {
+        bail!(
+            "--feedback '{text}' is not of the form FORM:NAME=VALUE,... (e.g. \
+             pd:b=-0.88235,K=0.017)"
+        );
+    };
+    let kind: ControllerKind = form
+        .trim()
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--feedback '{text}': {e}"))?;
+    let params = list
+        .split(',')
+        .map(crate::parse::parameter)
+        .collect::<std::result::Result<Vec<_>, String>>()
+        .map_err(|e| anyhow::anyhow!("--feedback '{text}': {e}"))?;
+    let controller = Controller::from_parameters(kind, &params)
+        .with_context(|| format!("--feedback '{text}' is not a controller"))?;
+    let limit = args.feedback_limit_v;
+    if !(limit.is_finite() && limit > 0.0) {
+        bail!("--feedback-limit-v {limit} is invalid; give the command limit in volts, above 0");
+    }
+    Ok(Feedback::KnownController {
+        controller,
+        command_limit_v: limit,
     })
 }
 
@@ -190,8 +224,10 @@ fn print_text(
         "rule        {} (tolerance {} points)",
         id.rule, id.tolerance_pct
     )?;
+    writeln!(out, "method      {}", id.method)?;
     writeln!(out)?;
     print_table(out, &id.table)?;
+    print_table_words(out, &id.table)?;
     for f in &id.failures {
         writeln!(out, "not estimated: {}: {}", f.label, f.reason)?;
     }
@@ -267,6 +303,20 @@ fn print_friction(out: &mut impl Write, id: &Identification) -> Result<()> {
     }
     if let Some(v) = f.static_v {
         writeln!(out, "            static (breakaway) at least {v:.4} V")?;
+    }
+    Ok(())
+}
+
+/// Per model, the table's sentences (the report's words table): why it is or is not physically
+/// sensible, and what its residual tests mean.
+fn print_table_words(out: &mut impl Write, table: &[TableRow]) -> Result<()> {
+    writeln!(out, "in words, per model:")?;
+    for r in table {
+        writeln!(
+            out,
+            "  {:<8} {}; residuals: {}",
+            r.label, r.sensible_in_words, r.residuals_in_words
+        )?;
     }
     Ok(())
 }

@@ -11,7 +11,8 @@ use servolab::export::controller_files::MFile;
 use servolab::export::{Overwrite, write_atomic};
 use servolab::lab::evaluate::{EvaluationOptions, LabEvaluation, TravelCheck, evaluate_on_rig};
 use servolab::lab::experiment::{
-    ExperimentKind, ExperimentSidecar, run_lab_experiments_of, sidecar_path,
+    CLOSED_LOOP_COMMAND_LIMIT_V, ExperimentKind, ExperimentSidecar, hold_controller,
+    run_lab_experiments_of, sidecar_path,
 };
 use servolab::lab::rig::RigParameters;
 use servolab::lti::Discrete;
@@ -152,6 +153,14 @@ fn experiment(args: &LabExperimentArgs) -> Result<()> {
         kind,
         travel.join(", ")
     )?;
+    if let (ExperimentKind::ClosedLoop, Controller::Pd { b, k }) = (kind, hold_controller()) {
+        writeln!(
+            out,
+            "closed loop: identify with `servolab identify {} --feedback pd:b={b},K={k}` (the \
+             holding PD; commands within ±{CLOSED_LOOP_COMMAND_LIMIT_V} V)",
+            args.output.display()
+        )?;
+    }
     writeln!(
         out,
         "wrote {} (seed, variation and the rig's parameters; keep it from the students)",

@@ -8,7 +8,10 @@ use crate::identify::{Identification, IdentifiedModel, Method};
 /// The sentences, in report order (see the module doc).
 pub fn explain(id: &Identification) -> Vec<String> {
     let m = id.recommended();
-    let mut out = vec![chosen_sentence(id, m)];
+    let mut out = vec![
+        chosen_sentence(id, m),
+        format!("Data and method: {}.", id.method),
+    ];
     out.extend(reading_sentence(m));
     out.push(friction_sentence(id));
     out.push(mode_sentence(id));

@@ -24,6 +24,11 @@
 //! reverses; the friction found is [`Identification::friction`], the model carrying the beam
 //! mode [`Identification::mode_model`], and [`explain()`] puts it all in sentences.
 //!
+//! Closed-loop data ([`IdentifyOptions::feedback`], [`Feedback`]) are fitted by the indirect
+//! method: ARX on the measured u and y (direct), output error on the closed loop of the known
+//! controller driven by the recovered test signal ([`mod@closed_loop`]); the method used is
+//! [`Identification::method`].
+//!
 //! The result, [`Identification`], is plain data: the table, every model with its validation
 //! traces (per [`Traces`]), and the measured signals, enough for a report to plot without
 //! recomputing anything. [`Identification::model_file`] turns the recommended model into a
@@ -54,6 +59,7 @@
 //! ```
 
 pub mod arx;
+pub mod closed_loop;
 pub mod explain;
 pub mod friction;
 pub mod model;
@@ -65,6 +71,7 @@ pub mod table;
 pub mod validate;
 
 pub use arx::fit_arx;
+pub use closed_loop::Feedback;
 pub use explain::explain;
 pub use friction::{FrictionChoice, FrictionFinding, MotionSummary};
 pub use model::{Criteria, FittedModel, FrictionEstimate, OeStop, Refinement};
@@ -211,6 +218,9 @@ pub struct IdentifyOptions {
     pub cross_validation: CrossValidation,
     /// The friction term of every model (default: what the data need).
     pub friction: FrictionChoice,
+    /// Open-loop data, or closed-loop data with the known controller (the indirect method).
+    #[serde(default)]
+    pub feedback: Feedback,
 }
 
 impl Default for IdentifyOptions {
@@ -229,6 +239,7 @@ impl Default for IdentifyOptions {
             traces: Traces::All,
             cross_validation: CrossValidation::RecommendedStructure,
             friction: FrictionChoice::Auto,
+            feedback: Feedback::OpenLoop,
         }
     }
 }
@@ -351,6 +362,10 @@ pub struct Identification {
     pub measured: Vec<MeasuredTraces>,
     /// The friction term used and the friction found (recommended model).
     pub friction: FrictionFinding,
+    /// How the data were taken and so how the output-error fits treat them.
+    pub feedback: Feedback,
+    /// The identification method in words ([`Feedback::describe`]).
+    pub method: String,
     /// The model that carries the beam mode, when the data show one ([`Identification::mode_model`]).
     pub mode_model_label: Option<String>,
     /// The identification in sentences for a report ([`explain()`]).
@@ -425,6 +440,7 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
     let structures = structures(options, term)?;
     check_rows(&segments, &structures)?;
     check_output_moves(&segments)?;
+    closed_loop::check_recoverable(&segments, &options.feedback)?;
 
     let (fits, failures, first_error) = fit_all(&segments, &structures, options, t);
     if fits.is_empty() {
@@ -474,6 +490,8 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         cross_validation,
         measured: measured_traces(set, options.traces),
         friction,
+        feedback: options.feedback,
+        method: options.feedback.describe(),
         mode_model_label: mode_model,
         explanation: Vec::new(),
     };
@@ -640,7 +658,7 @@ fn fit_all(
         };
         let oe = match options.output_error {
             OutputErrorRefinement::AllModels => {
-                match refine_output_error(segments, &arx, t, &options.oe) {
+                match closed_loop::refine(segments, &arx, &options.feedback, t, &options.oe) {
                     Ok(f) => Some(f),
                     Err(e) => {
                         fail(s, Method::OutputError, e);
@@ -737,7 +755,9 @@ fn cross_fits(
                 let arx = fit_arx(&[seg], &chosen.structure, t)?;
                 match chosen.method {
                     Method::Arx => Ok(arx),
-                    Method::OutputError => refine_output_error(&[seg], &arx, t, &options.oe),
+                    Method::OutputError => {
+                        closed_loop::refine(&[seg], &arx, &options.feedback, t, &options.oe)
+                    }
                 }
             });
             let results = fit.and_then(|fit| {

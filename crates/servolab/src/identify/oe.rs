@@ -11,6 +11,10 @@
 //! initial state from measurements), then runs the model's own recursion. For the imposed
 //! variant the recursion runs on Δy and ŷ is its running sum from the last measured sample.
 //!
+//! A friction term enters the recursion as c·w(k); a Coulomb term's w(k) takes its sign from the
+//! simulated velocity ([`crate::identify::structure`]'s module doc), so the Jacobian treats the
+//! signs as constant (they change only where the velocity crosses the dead band).
+//!
 //! The Jacobian is exact: the sensitivity recursion ∂ŷ(k)/∂θ = φ(k) + Σ aᵢ ∂ŷ(k−i)/∂θ, with φ
 //! the simulated regressors (Ljung 1999, §10.2). Each step solves the damped problem
 //! `[J; √μ D] δ ≈ [r; 0]` by QR (D = the Jacobian's column norms, Marquardt's scaling), never
@@ -30,7 +34,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement, regressed_signal};
-use crate::identify::structure::{Method, ModelStructure, Segment, Variant};
+use crate::identify::structure::{
+    FrictionTerm, Method, ModelStructure, Segment, Variant, measured_signs, simulated_coulomb,
+};
 
 /// Levenberg–Marquardt settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -62,6 +68,28 @@ pub fn refine_output_error(
     options: &OeOptions,
 ) -> Result<FittedModel> {
     let problem = Problem::new(segments, start.structure);
+    minimize_simulation_error(&problem, start, sample_time_s, options)
+}
+
+/// A simulation-error problem: residuals y − ŷ over its rows and, if asked, the Jacobian ∂ŷ/∂θ
+/// (`None` on overflow). Open loop ([`refine_output_error`]) or closed loop
+/// ([`crate::identify::closed_loop`]).
+pub(crate) trait SimulationError {
+    /// The residuals and the Jacobian at `theta`.
+    fn evaluate(
+        &self,
+        theta: &[f64],
+        jacobian: bool,
+    ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)>;
+}
+
+/// The Levenberg–Marquardt loop of the module doc on `problem`, from `start`'s parameters.
+pub(crate) fn minimize_simulation_error(
+    problem: &impl SimulationError,
+    start: &FittedModel,
+    sample_time_s: f64,
+    options: &OeOptions,
+) -> Result<FittedModel> {
     let mut theta = start.parameters();
     let Some((mut r, mut j)) = problem.evaluate(&theta, true) else {
         return Err(Error::Numerical {
@@ -190,9 +218,20 @@ struct Problem<'a> {
     segments: &'a [Segment<'a>],
     structure: ModelStructure,
     signals: Vec<Vec<f64>>,
-    /// The friction column w(k) of each segment (from the measured output), if any.
+    /// The friction column w(k) of each segment (from the measured output), if any; the
+    /// Coulomb column is recomputed from the simulated velocity as it runs.
     friction: Vec<Option<Vec<f64>>>,
     rows: usize,
+}
+
+impl SimulationError for Problem<'_> {
+    fn evaluate(
+        &self,
+        theta: &[f64],
+        jacobian: bool,
+    ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
+        Problem::evaluate(self, theta, jacobian)
+    }
 }
 
 impl<'a> Problem<'a> {
@@ -228,6 +267,7 @@ impl<'a> Problem<'a> {
         let d = theta.len();
         let first = self.structure.first_row();
         let integrate = self.structure.variant == Variant::IntegratorImposed;
+        let coulomb = self.structure.friction == FrictionTerm::Coulomb;
         let (a, rest) = theta.split_at(na);
         let (b, c) = rest.split_at(nb);
         let mut r = DVector::zeros(self.rows);
@@ -245,6 +285,7 @@ impl<'a> Problem<'a> {
             };
             let mut sum = vec![0.0; if jacobian { d } else { 0 }];
             let mut y_hat = seg.output_counts.get(first - 1).copied().unwrap_or(0.0);
+            let mut signs = measured_signs(seg.output_counts);
             for k in first..n {
                 let mut v = 0.0;
                 for i in 0..na {
@@ -253,9 +294,17 @@ impl<'a> Problem<'a> {
                 for (jb, bj) in b.iter().enumerate() {
                     v += bj * seg.input_v[k - nk - jb];
                 }
-                if let Some(c) = c.first() {
-                    v += c * w_at(k);
-                }
+                let w_k = match c.first() {
+                    Some(&c) if coulomb => {
+                        let previous = s_hat[k - 1];
+                        let velocity = |x: f64| if integrate { x } else { x - previous };
+                        let (sign, w_k) = simulated_coulomb(c, v, signs[k - 1], velocity);
+                        signs[k] = sign;
+                        w_k
+                    }
+                    _ => w_at(k),
+                };
+                v += c.first().map_or(0.0, |c| c * w_k);
                 if !v.is_finite() || v.abs() > 1e15 {
                     return None;
                 }
@@ -267,7 +316,7 @@ impl<'a> Problem<'a> {
                         } else if p < na + nb {
                             seg.input_v[k - nk - (p - na)]
                         } else {
-                            w_at(k)
+                            w_k
                         }
                     };
                     sensitivity_row(&mut sens, k, d, first, a, regressor);
@@ -280,20 +329,25 @@ impl<'a> Problem<'a> {
                 };
                 r[row] = seg.output_counts[k] - predicted;
                 if let Some(jm) = jm.as_mut() {
-                    for p in 0..d {
-                        let g = sens[k * d + p];
-                        jm[(row, p)] = if integrate {
-                            sum[p] += g;
-                            sum[p]
-                        } else {
-                            g
-                        };
-                    }
+                    jacobian_row(jm, row, &sens[k * d..(k + 1) * d], &mut sum, integrate);
                 }
                 row += 1;
             }
         }
         Some((r, jm))
+    }
+}
+
+/// Row `row` of ∂ŷ/∂θ from the sensitivities `g` of ŝ at that sample: ŷ = ŝ, or (integrator
+/// imposed) their running sum `sum`.
+fn jacobian_row(jm: &mut DMatrix<f64>, row: usize, g: &[f64], sum: &mut [f64], integrate: bool) {
+    for (p, g) in g.iter().enumerate() {
+        jm[(row, p)] = if integrate {
+            sum[p] += g;
+            sum[p]
+        } else {
+            *g
+        };
     }
 }
 
@@ -321,10 +375,10 @@ fn sensitivity_row(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::identify::arx::fit_arx;
-    use crate::identify::structure::{FrictionTerm, ImposedInputTerms};
+    use crate::identify::structure::ImposedInputTerms;
 
     /// The exact Jacobian agrees with central finite differences of the residuals.
     #[test]
@@ -352,26 +406,35 @@ mod tests {
             let theta: Vec<f64> = (0..structure.parameters())
                 .map(|i| 0.3 / (i + 1) as f64)
                 .collect();
-            let (_, j) = problem.evaluate(&theta, true).unwrap();
-            let j = j.unwrap();
-            for p in 0..theta.len() {
-                let h = 1e-6;
-                let mut plus = theta.clone();
-                plus[p] += h;
-                let mut minus = theta.clone();
-                minus[p] -= h;
-                let (rp, _) = problem.evaluate(&plus, false).unwrap();
-                let (rm, _) = problem.evaluate(&minus, false).unwrap();
-                for row in 0..rp.len() {
-                    // r = y − ŷ, so ∂ŷ/∂θ = −∂r/∂θ; tolerance: O(h²) truncation, rounding 1e-8.
-                    let fd = -(rp[row] - rm[row]) / (2.0 * h);
-                    let scale = 1.0 + j[(row, p)].abs();
-                    assert!(
-                        (fd - j[(row, p)]).abs() < 1e-5 * scale,
-                        "{fd} vs {}",
-                        j[(row, p)]
-                    );
-                }
+            assert_jacobian_matches(&problem, &theta, |_| 1e-6, 1e-5);
+        }
+    }
+
+    /// The Jacobian of `problem` at `theta` against central differences with steps `h(p)`:
+    /// within `tolerance` × (1 + |J|) (O(h²) truncation and rounding).
+    pub(crate) fn assert_jacobian_matches(
+        problem: &impl SimulationError,
+        theta: &[f64],
+        h: impl Fn(usize) -> f64,
+        tolerance: f64,
+    ) {
+        let (_, j) = problem.evaluate(theta, true).unwrap();
+        let j = j.unwrap();
+        for p in 0..theta.len() {
+            let (mut plus, mut minus) = (theta.to_vec(), theta.to_vec());
+            plus[p] += h(p);
+            minus[p] -= h(p);
+            let (rp, _) = problem.evaluate(&plus, false).unwrap();
+            let (rm, _) = problem.evaluate(&minus, false).unwrap();
+            for row in 0..rp.len() {
+                // r = y − ŷ, so ∂ŷ/∂θ = −∂r/∂θ.
+                let fd = -(rp[row] - rm[row]) / (2.0 * h(p));
+                let scale = 1.0 + j[(row, p)].abs();
+                assert!(
+                    (fd - j[(row, p)]).abs() < tolerance * scale,
+                    "parameter {p}, row {row}: {fd} vs {}",
+                    j[(row, p)]
+                );
             }
         }
     }

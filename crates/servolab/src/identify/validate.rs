@@ -22,7 +22,8 @@
 //! - **friction terms**: a model with a friction term ([`crate::identify::FrictionTerm`]) adds
 //!   c·w(k) to every recursion (position, prediction and velocity), with w(k) from the
 //!   experiment's measured output (1, or the sign of its measured velocity), so the term is
-//!   validated with the dynamics. For the velocity model the same c applies: exactly when the
+//!   validated with the dynamics; an output-error model's Coulomb term takes its sign from the
+//!   simulated velocity instead, as it was fitted ([`simulate_coulomb`]). For the velocity model the same c applies: exactly when the
 //!   integrator is imposed (c is the Δy equation's constant), to within the integrator's
 //!   distance from 1 for a free model;
 //! - **fit %** = 100 (1 − ‖y − ŷ‖ / ‖y − mean(y)‖), MATLAB's NRMSE fit, over the samples the
@@ -43,7 +44,9 @@ use super::{MeasuredTraces, Traces};
 
 use crate::error::Result;
 use crate::identify::model::FittedModel;
-use crate::identify::structure::{Method, Segment};
+use crate::identify::structure::{
+    FrictionTerm, Method, Segment, measured_signs, simulated_coulomb,
+};
 use crate::lti::{Discrete, TransferFunction, synthetic_division};
 
 /// The two-sided 99 % quantile of the standard normal distribution.
@@ -224,6 +227,43 @@ pub fn predict_one_step(
     out
 }
 
+/// What the simulated signal of [`simulate_coulomb`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simulated {
+    /// The position: the velocity is its difference.
+    Position,
+    /// The velocity (Δy) itself.
+    Velocity,
+}
+
+/// Free-run simulation of `form` with a Coulomb term c·w(k) whose sign comes from the simulated
+/// velocity (as output error fits it, [`crate::identify::structure`]'s module doc), initialized
+/// like [`simulate`]; `measured` is the measured output (counts) the first signs come from.
+pub fn simulate_coulomb(
+    form: &LagForm,
+    s: &[f64],
+    u: &[f64],
+    (c, measured): (f64, &[f64]),
+    start: usize,
+    simulated: Simulated,
+) -> Vec<f64> {
+    let mut out = s.to_vec();
+    let mut signs = measured_signs(measured);
+    for k in start..s.len() {
+        let partial = step(form, &out, u, &[], k);
+        let previous = if k > 0 { out[k - 1] } else { 0.0 };
+        let velocity = |x: f64| match simulated {
+            Simulated::Position => x - previous,
+            Simulated::Velocity => x,
+        };
+        let previous_sign = if k > 0 { signs[k - 1] } else { 0.0 };
+        let (sign, w) = simulated_coulomb(c, partial, previous_sign, velocity);
+        signs[k] = sign;
+        out[k] = partial + c * w;
+    }
+    out
+}
+
 fn step(form: &LagForm, past: &[f64], u: &[f64], disturbance: &[f64], k: usize) -> f64 {
     let mut v = disturbance.get(k).copied().unwrap_or(0.0);
     for (i, a) in form.a.iter().enumerate() {
@@ -366,7 +406,14 @@ pub fn validate(
         .unwrap_or_default();
     let form = lag_form(plant)?;
     let start = form.start(0).min(n);
-    let simulated = simulate(&form, y, u, &disturbance, start);
+    // Output error fitted its Coulomb term with the simulated velocity's sign: simulate it so.
+    let simulated_sign =
+        fit.method == Method::OutputError && fit.structure.friction == FrictionTerm::Coulomb;
+    let simulated = if simulated_sign {
+        simulate_coulomb(&form, y, u, (c, y), start, Simulated::Position)
+    } else {
+        simulate(&form, y, u, &disturbance, start)
+    };
     let predicted = match fit.method {
         Method::Arx => predict_one_step(&form, y, u, &disturbance, start),
         Method::OutputError => simulated.clone(),
@@ -376,7 +423,11 @@ pub fn validate(
         .map(|k| if k == 0 { 0.0 } else { y[k] - y[k - 1] })
         .collect();
     let vstart = vform.start(1).min(n);
-    let dv = simulate(&vform, &dy, u, &disturbance, vstart);
+    let dv = if simulated_sign {
+        simulate_coulomb(&vform, &dy, u, (c, y), vstart, Simulated::Velocity)
+    } else {
+        simulate(&vform, &dy, u, &disturbance, vstart)
+    };
     let velocity: Vec<f64> = dv.iter().skip(1).map(|d| d / t).collect();
     let measured_velocity: Vec<f64> = dy.iter().skip(1).map(|d| d / t).collect();
     let vfrom = vstart.max(1) - 1;

@@ -27,18 +27,17 @@
 //!   `normal` 0.5 V·N(0, 1) clipped to ±1.5 V, each around a slow bias 0.6 V·sin(2π t / 10 s),
 //!   so the velocity reverses (a few times per record) and friction acts as −Fc·sgn(ω) with
 //!   sticking near rest; `step` stays the brief's 1.5 V step (the velocity gain's check);
-//! - [`ExperimentKind::ClosedLoop`]: the beam is held at 0 by a low-gain PD,
-//!   u(k) = K (e(k) + b e(k−1)), e = −y, K = [`HOLD_PD_GAIN_V_PER_COUNT`] + Kd, with the test
-//!   signal added to its command: the zero-mean binary and normal sequences above (without the
-//!   bias) times [`CLOSED_LOOP_TEST_SCALE`] (2) and a 1.5 V step. u(k) is the whole command sent (PD plus test signal), clipped to
-//!   ±4 V. The beam stays well inside its bumpers (±1500 counts): the PD's stiffness turns the
-//!   ±2 V test signal and the 1.5 V step into several hundred counts. `servolab identify` treats these data
-//!   by the **direct method** (u and y as measured, as for open-loop data). The feedback
-//!   correlates u with the noise only at the encoder's quantization level (±½ count), but the
-//!   output-error criterion of an integrating plant simulated open loop over a record that
-//!   feedback keeps near 0 is poorly determined: on the default rig (seed 0) no model of the
-//!   table reaches the open-loop data's accuracy. An indirect fit (the closed loop from the
-//!   test signal, then G from the known PD) is the remedy, and is not implemented yet.
+//! - [`ExperimentKind::ClosedLoop`]: the beam is held at 0 by a low-gain PD ([`hold_controller`]),
+//!   u(k) = Kp e(k) + Kd (e(k) − e(k−1)), e = −y, Kp = [`HOLD_PD_GAIN_V_PER_COUNT`],
+//!   Kd = [`HOLD_PD_DERIVATIVE_V_PER_COUNT`], with the test signal added to its command: the
+//!   zero-mean binary and normal sequences above (without the bias) times
+//!   [`CLOSED_LOOP_TEST_SCALE`] and a 1.5 V step. u(k) is the whole command sent (PD plus test
+//!   signal), clipped to ±4 V. The PD's stiffness keeps the beam inside its bumpers
+//!   (±1500 counts). `servolab identify --feedback pd:b=…,K=…` (the line `lab experiment`
+//!   prints, [`closed_loop_feedback`]) fits these data by the **indirect method**: the test
+//!   signal recovered from u, y and the known PD drives each model inside the loop. Treated as
+//!   open-loop data (the direct method) they identify badly: an integrating plant simulated open
+//!   loop over a record the feedback keeps near 0 drifts with the smallest gain error.
 //!
 //! **Randomness** is ChaCha8 seeded with the seed on stream 0 ([`SIGNAL_STREAM`]): the binary
 //! sequence is drawn first, then the normal one (`rand_distr::StandardNormal`). Parameter
@@ -65,8 +64,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::controller::Controller;
 use crate::data::{Experiment, ExperimentSet, MIN_SAMPLES};
 use crate::error::{Error, Result};
+use crate::identify::Feedback;
 use crate::lab::dynamics::{Rig, simulate_open_loop};
 use crate::lab::rig::RigParameters;
 
@@ -95,8 +96,11 @@ pub enum ExperimentKind {
 pub const HOLD_PD_GAIN_V_PER_COUNT: f64 = 0.002;
 /// Derivative gain of the holding PD, V per count of change per sample (ζ ≈ 0.6 on G1).
 pub const HOLD_PD_DERIVATIVE_V_PER_COUNT: f64 = 0.015;
-/// The closed-loop experiment adds the zero-mean test signals times this.
-pub const CLOSED_LOOP_TEST_SCALE: f64 = 2.0;
+/// The closed-loop experiment adds the zero-mean test signals times this: small enough that the
+/// command never clips at ±4 V on the default rig and on rigs varied by 20 %, seeds 1–10 (at 2
+/// the binary experiment clipped 1 to 22 samples of each; a clipped sample hides the test
+/// signal from the indirect method).
+pub const CLOSED_LOOP_TEST_SCALE: f64 = 1.5;
 /// Amplitude of the zero-mean random binary sequence, V.
 pub const ZERO_MEAN_BINARY_V: f64 = 1.0;
 /// Standard deviation of the zero-mean normal sequence, V (clipped at ±3σ).
@@ -131,18 +135,43 @@ fn zero_mean_signals(samples: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (binary, normal)
 }
 
+/// The closed-loop experiment's holding PD, u = Kp e(k) + Kd (e(k) − e(k−1)), in the PD form of
+/// `docs/domain.md`: D(z) = K (z + b)/z with K = Kp + Kd, b = −Kd/K.
+///
+/// ```
+/// use servolab::lab::experiment::hold_controller;
+/// let d = hold_controller().difference_equation();
+/// assert!((d.b[0] - 0.017).abs() < 1e-15 && (d.b[1] + 0.015).abs() < 1e-15);
+/// ```
+pub fn hold_controller() -> Controller {
+    let k = HOLD_PD_GAIN_V_PER_COUNT + HOLD_PD_DERIVATIVE_V_PER_COUNT;
+    Controller::Pd {
+        b: -HOLD_PD_DERIVATIVE_V_PER_COUNT / k,
+        k,
+    }
+}
+
+/// How `servolab identify` must treat the data of the closed-loop experiment: the holding PD
+/// ([`hold_controller`]) and the command limit, known (the indirect method).
+pub fn closed_loop_feedback() -> Feedback {
+    Feedback::KnownController {
+        controller: hold_controller(),
+        command_limit_v: CLOSED_LOOP_COMMAND_LIMIT_V,
+    }
+}
+
 /// The beam held at 0 by the PD of the module doc, with `test_v` added to its command: the
 /// commands sent and the encoder readings.
 fn run_closed_loop(rig: &RigParameters, test_v: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
     let mut plant = Rig::new(rig)?;
-    let (kp, kd) = (HOLD_PD_GAIN_V_PER_COUNT, HOLD_PD_DERIVATIVE_V_PER_COUNT);
+    let pd = hold_controller().difference_equation();
     let mut previous_error = 0.0;
     let mut u = Vec::with_capacity(test_v.len());
     let mut y = Vec::with_capacity(test_v.len());
     for &s in test_v {
         let counts = plant.encoder_counts();
         let error = -counts;
-        let command = (kp * error + kd * (error - previous_error) + s)
+        let command = (pd.b[0] * error + pd.b[1] * previous_error + s)
             .clamp(-CLOSED_LOOP_COMMAND_LIMIT_V, CLOSED_LOOP_COMMAND_LIMIT_V);
         previous_error = error;
         plant.advance(command)?;
