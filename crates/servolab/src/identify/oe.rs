@@ -278,11 +278,7 @@ impl<'a> Problem<'a> {
             let n = seg.len();
             let mut s_hat = signal.clone();
             // Sensitivities of ŝ (row-major n × d) and their running sums for ŷ.
-            let mut sens = if jacobian {
-                vec![0.0; n * d]
-            } else {
-                Vec::new()
-            };
+            let mut sens = vec![0.0; if jacobian { n * d } else { 0 }];
             let mut sum = vec![0.0; if jacobian { d } else { 0 }];
             let mut y_hat = seg.output_counts.get(first - 1).copied().unwrap_or(0.0);
             let mut signs = measured_signs(seg.output_counts);
