@@ -9,7 +9,8 @@
 //! - [`format`](mod@format): the one number format of tables, captions and axes;
 //! - [`html`]: the page model (sections, tables, figures, collapsible parts) → HTML text;
 //! - [`diagram`]: the block diagram of the brief's loop as SVG;
-//! - [`run`]: the report of `servolab run` ([`render_run`]).
+//! - [`run`]: the report of `servolab run` ([`render_run`]);
+//! - [`single`]: the report's figures for one controller (the CLI's `--svg`, the studio).
 
 #![warn(missing_docs)]
 
@@ -19,6 +20,7 @@ pub mod format;
 pub mod html;
 pub mod plot;
 pub mod run;
+pub mod single;
 
 pub use error::{ReportError, Result};
 pub use run::{RunReport, render_run};

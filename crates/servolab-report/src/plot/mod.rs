@@ -25,7 +25,28 @@ mod render;
 pub mod svg;
 mod thin;
 
-pub use render::render_svg;
+pub use render::{AxisTransform, axis_transform, render_svg};
+
+/// The panels of one figure [`thinned`] and drawn: each panel's SVG and the figure's data as CSV
+/// under [`CSV_HEADER`] (panels numbered from 1), so the SVG and the CSV hold the same points.
+///
+/// # Errors
+/// [`crate::ReportError::Plot`] when a panel has nothing drawable.
+pub fn render_panels(panels: &[Plot]) -> crate::Result<(Vec<String>, String)> {
+    let panels = panels
+        .iter()
+        .map(thinned)
+        .collect::<crate::Result<Vec<_>>>()?;
+    let svgs = panels
+        .iter()
+        .map(render_svg)
+        .collect::<crate::Result<Vec<_>>>()?;
+    let mut csv = CSV_HEADER.to_string();
+    for (i, p) in panels.iter().enumerate() {
+        csv.push_str(&p.csv_rows(i + 1));
+    }
+    Ok((svgs, csv))
+}
 pub use thin::{TOLERANCE_PX, thinned};
 
 /// Decades a log axis shows below its largest value unless [`Axis::with_floor`] says otherwise.

@@ -265,16 +265,7 @@ where
     let (xr, yr) = (x.range(), y.range());
     let x_ticks = Ticks::of(&plot.x, (xr.start, xr.end), plot.size.0, 80);
     let y_ticks = Ticks::of(&plot.y, (yr.start, yr.end), plot.size.1, 45);
-    let mut builder = ChartBuilder::on(root);
-    builder
-        .margin(10)
-        .margin_right(18)
-        .x_label_area_size(44)
-        .y_label_area_size(62);
-    if !plot.title.is_empty() {
-        builder.caption(&plot.title, ("sans-serif", TITLE));
-    }
-    let mut chart = builder.build_cartesian_2d(x, y).map_err(draw_error)?;
+    let mut chart = chart_on(root, plot, x, y)?;
     let x_format = |v: &f64| x_ticks.label(*v);
     let y_format = |v: &f64| y_ticks.label(*v);
     let (x_name, y_name) = (
@@ -322,6 +313,81 @@ where
 }
 
 type Chart<'a, 'b, X, Y> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>;
+
+/// The panel's chart: margins, label areas and title, on `x` and `y`.
+fn chart_on<'a, 'b, X, Y>(
+    root: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    plot: &Plot,
+    x: X,
+    y: Y,
+) -> Result<Chart<'a, 'b, X, Y>>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .margin(10)
+        .margin_right(18)
+        .x_label_area_size(44)
+        .y_label_area_size(62);
+    if !plot.title.is_empty() {
+        builder.caption(&plot.title, ("sans-serif", TITLE));
+    }
+    builder.build_cartesian_2d(x, y).map_err(draw_error)
+}
+
+/// Where a linear panel's data area lies in its SVG: the pixel spans of the axes and the data
+/// ranges they show, so a pointer position maps back to data coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct AxisTransform {
+    /// The panel's size in pixels.
+    pub size_px: (u32, u32),
+    /// Left and right pixel of the data area.
+    pub x_px: (i32, i32),
+    /// Top and bottom pixel of the data area.
+    pub y_px: (i32, i32),
+    /// The x range, left to right.
+    pub x_range: (f64, f64),
+    /// The y range, bottom to top.
+    pub y_range: (f64, f64),
+}
+
+impl AxisTransform {
+    /// The data point under pixel `(px, py)` of the panel.
+    pub fn data_at(&self, px: f64, py: f64) -> (f64, f64) {
+        let fx = (px - f64::from(self.x_px.0)) / f64::from(self.x_px.1 - self.x_px.0).max(1.0);
+        let fy = (f64::from(self.y_px.1) - py) / f64::from(self.y_px.1 - self.y_px.0).max(1.0);
+        (
+            self.x_range.0 + fx * (self.x_range.1 - self.x_range.0),
+            self.y_range.0 + fy * (self.y_range.1 - self.y_range.0),
+        )
+    }
+}
+
+/// The [`AxisTransform`] of a panel with linear axes as [`render_svg`] draws it.
+///
+/// # Errors
+/// [`ReportError::Plot`] for a log axis or a panel with nothing drawable.
+pub fn axis_transform(plot: &Plot) -> Result<AxisTransform> {
+    if plot.x.scale != Scale::Linear || plot.y.scale != Scale::Linear {
+        return Err(ReportError::Plot {
+            reason: "an axis transform is only defined for linear axes".into(),
+        });
+    }
+    let (x_range, y_range) = ranges(plot)?;
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, plot.size).into_drawing_area();
+    let chart = chart_on(&root, plot, linear(x_range), linear(y_range))?;
+    let (xs, ys) = chart.plotting_area().get_pixel_range();
+    Ok(AxisTransform {
+        size_px: plot.size,
+        x_px: (xs.start, xs.end),
+        y_px: (ys.start, ys.end),
+        x_range,
+        y_range,
+    })
+}
 
 /// The corner whose legend-sized box covers the fewest data points (ties: the first listed).
 fn legend_corner<X, Y>(

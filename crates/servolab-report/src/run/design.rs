@@ -2,7 +2,12 @@
 //! rig with the missed specifications, the root locus on the labelled ζ/ωn grid with the step
 //! response, the Bode diagram with its margins, and the run on the trajectory.
 
+use servolab::design::evaluate::BodeData;
+use servolab::design::root_locus::RootLocus;
+use servolab::design::targets::ZPlaneGrid;
 use servolab::export::controller_files::DesignMethod;
+use servolab::lti::margins::StabilityMargins;
+use servolab::lti::time_response::StepAnalysis;
 use servolab::pipeline::{DesignOutcome, RunResult};
 use servolab::simulate::LoopSamples;
 
@@ -43,7 +48,7 @@ fn design_block(
     let missed = misses(r, d);
     let params = parameter_text(p);
     let summary = summary_line(r, d, &name, &missed);
-    let mut rows = figures_rows(d);
+    let mut rows = figures_rows(&d.predicted, d.lab.as_ref());
     for m in &missed {
         rows.push(vec![
             format!("✗ missed: {}", m.what),
@@ -76,22 +81,28 @@ fn design_block(
             &format!("{kind} {} root locus", d.method.name()),
             3,
             &[
-                root_locus_plot(r, d, RootLocusView::Full),
-                root_locus_plot(r, d, RootLocusView::NearOne),
-                step_plot(d),
+                root_locus_plot(&r.z_plane_grid, &d.root_locus, &d.predicted.closed_loop_poles, &kind, RootLocusView::Full),
+                root_locus_plot(&r.z_plane_grid, &d.root_locus, &d.predicted.closed_loop_poles, &kind, RootLocusView::NearOne),
+                step_plot(&d.predicted.step, &kind),
             ],
             &format!("{name}: root locus of D(z)G(z) over the gain K on the z-plane grid of constant ζ and constant ωn (rad/s), ωn labelled on the unit disk, ζ near z = 1; × open-loop poles, ○ zeros, ■ the closed-loop poles of this design. Right: the closed-loop unit-step response on the chosen model."),
         )?,
         figures.plot(
             &format!("{kind} {} bode", d.method.name()),
             2,
-            &bode_plots(d),
+            &bode_plots(&d.predicted.bode, &d.predicted.margins),
             &bode_caption(&name, d),
         )?,
         figures.plot(
             &format!("{kind} {} trajectory", d.method.name()),
             3,
-            &run_plots(r, d),
+            &run_plots(
+                (&r.trajectory.time_s, &r.trajectory.position_counts),
+                Some(&d.predicted.trajectory_run.samples),
+                d.lab.as_ref().map(|l| (lab_label(r), &l.samples)),
+                r.config.design.command_limit_v,
+                &kind,
+            ),
             &match r.lab_rig {
                 Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_label(r)),
                 None => format!("{name} on the trajectory: tracking, error and command, predicted (not run on a rig)."),
@@ -241,14 +252,9 @@ fn label_point(
 
 /// The ζ/ωn grid, mirrored to the lower half, with every other curve labelled (ωn on the unit
 /// disk, ζ near z = 1, so that the labels stay apart).
-fn with_grid(mut plot: Plot, r: &RunResult, view: RootLocusView) -> Plot {
+fn with_grid(mut plot: Plot, grid: &ZPlaneGrid, view: RootLocusView) -> Plot {
     let window = plot.x.range.zip(plot.y.range);
-    for curve in r
-        .z_plane_grid
-        .damping_curves
-        .iter()
-        .chain(&r.z_plane_grid.frequency_curves)
-    {
+    for curve in grid.damping_curves.iter().chain(&grid.frequency_curves) {
         let x: Vec<f64> = curve
             .points
             .iter()
@@ -269,8 +275,8 @@ fn with_grid(mut plot: Plot, r: &RunResult, view: RootLocusView) -> Plot {
         );
     }
     let (curves, name, at_start) = match view {
-        RootLocusView::Full => (&r.z_plane_grid.frequency_curves, "ωn", true),
-        RootLocusView::NearOne => (&r.z_plane_grid.damping_curves, "ζ", false),
+        RootLocusView::Full => (&grid.frequency_curves, "ωn", true),
+        RootLocusView::NearOne => (&grid.damping_curves, "ζ", false),
     };
     {
         for curve in curves.iter().filter(|c| c.value > 0.0).skip(1).step_by(2) {
@@ -283,10 +289,9 @@ fn with_grid(mut plot: Plot, r: &RunResult, view: RootLocusView) -> Plot {
 }
 
 /// |L| and |T| in one panel with the crossovers, ∠L in the other with the phase margin.
-fn bode_plots(d: &DesignOutcome) -> Vec<Plot> {
-    let b = &d.predicted.bode.open_loop;
-    let cl = &d.predicted.bode.closed_loop;
-    let m = &d.predicted.margins;
+pub(crate) fn bode_plots(bode: &BodeData, m: &StabilityMargins) -> Vec<Plot> {
+    let b = &bode.open_loop;
+    let cl = &bode.closed_loop;
     let mut mag = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("magnitude (dB)"))
         .titled("loop gain L = DG and closed loop T")
         .with_series(Series::line("|L|", b.omega_rad_s.clone(), b.magnitude_db.clone()).as_curve())
@@ -340,10 +345,12 @@ fn bode_caption(name: &str, d: &DesignOutcome) -> String {
     )
 }
 
-fn figures_rows(d: &DesignOutcome) -> Vec<Vec<String>> {
+/// The figures table's rows: figure, predicted, on the rig.
+pub(crate) fn figures_rows(
+    p: &servolab::design::evaluate::DesignEvaluation,
+    lab: Option<&servolab::lab::evaluate::LabEvaluation>,
+) -> Vec<Vec<String>> {
     let opt = format::optional;
-    let p = &d.predicted;
-    let lab = d.lab.as_ref();
     let m = p.trajectory_run.metrics;
     vec![
         vec![
@@ -407,29 +414,36 @@ fn figures_rows(d: &DesignOutcome) -> Vec<Vec<String>> {
 
 /// Which part of the z-plane a root-locus panel shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum RootLocusView {
+pub(crate) enum RootLocusView {
     /// The unit disk.
     Full,
     /// 0.5 ≤ Re z ≤ 1.1, |Im z| ≤ 0.3: the slow poles.
     NearOne,
 }
 
-fn root_locus_plot(r: &RunResult, d: &DesignOutcome, view: RootLocusView) -> Plot {
+/// The root locus of `locus` on the labelled ζ/ωn `grid`, with the closed-loop poles of the
+/// design; `kind` names the form in the title.
+pub(crate) fn root_locus_plot(
+    grid: &ZPlaneGrid,
+    locus: &RootLocus,
+    closed_loop_poles: &[num_complex::Complex64],
+    kind: &str,
+    view: RootLocusView,
+) -> Plot {
     let (x, y, title) = match view {
         RootLocusView::Full => {
             let (x, y) = super::identification::z_axes();
-            (x, y, format!("{} root locus", d.kind))
+            (x, y, format!("{kind} root locus"))
         }
         RootLocusView::NearOne => (
             Axis::linear("Re z (dimensionless)").with_range(0.5, 1.1),
             Axis::linear("Im z (dimensionless)").with_range(-0.3, 0.3),
-            format!("{} root locus near z = 1", d.kind),
+            format!("{kind} root locus near z = 1"),
         ),
     };
     let mut plot = Plot::new(x, y).titled(&title).square(310);
     plot = plot.with_series(super::identification::unit_circle());
-    plot = with_grid(plot, r, view);
-    let locus = &d.root_locus;
+    plot = with_grid(plot, grid, view);
     let branches = locus.poles.first().map_or(0, |p| p.len());
     for j in 0..branches {
         // Every computed gain: the figure keeps the points that show (`thinned`).
@@ -467,19 +481,20 @@ fn root_locus_plot(r: &RunResult, d: &DesignOutcome, view: RootLocusView) -> Plo
         .with_series(
             Series::line(
                 "closed-loop poles",
-                re(&d.predicted.closed_loop_poles),
-                im(&d.predicted.closed_loop_poles),
+                re(closed_loop_poles),
+                im(closed_loop_poles),
             )
             .styled(Style::Points(Marker::Square))
             .colored(1),
         )
 }
 
-fn step_plot(d: &DesignOutcome) -> Plot {
-    let s = &d.predicted.step.response;
+/// The closed-loop unit-step response (its first 126 samples); `kind` names the form.
+pub(crate) fn step_plot(step: &StepAnalysis, kind: &str) -> Plot {
+    let s = &step.response;
     let n = s.time_s.len().min(126);
     Plot::new(Axis::linear("t (s)"), Axis::linear("y/r (dimensionless)"))
-        .titled(&format!("{} closed-loop step", d.kind))
+        .titled(&format!("{kind} closed-loop step"))
         .without_legend()
         .with_series(Series::line(
             "step response",
@@ -490,37 +505,28 @@ fn step_plot(d: &DesignOutcome) -> Plot {
         .sized(310, 310)
 }
 
-fn run_plots(r: &RunResult, d: &DesignOutcome) -> Vec<Plot> {
-    let p: &LoopSamples = &d.predicted.trajectory_run.samples;
-    let lab = d.lab.as_ref().map(|l| &l.samples);
-    let lab_name = lab_label(r);
+/// Tracking, error and command v with the ±`limit` band on the trajectory `(t, r)`: the
+/// prediction (colour 0) and the rig's run under its name (colour 1), either of them absent.
+pub(crate) fn run_plots(
+    (time_s, reference): (&[f64], &[f64]),
+    predicted: Option<&LoopSamples>,
+    lab: Option<(&str, &LoopSamples)>,
+    limit: f64,
+    kind: &str,
+) -> Vec<Plot> {
     let mut tracking = Plot::new(Axis::linear("t (s)"), Axis::linear("position (counts)"))
-        .titled(&format!("{} tracking", d.kind))
+        .titled(&format!("{kind} tracking"))
         .with_series(
-            Series::line(
-                "r",
-                r.trajectory.time_s.clone(),
-                r.trajectory.position_counts.clone(),
-            )
-            .styled(Style::Dashed)
-            .colored(7),
-        )
-        .with_series(
-            Series::line("predicted", p.time_s.clone(), p.output_counts.clone()).colored(0),
+            Series::line("r", time_s.to_vec(), reference.to_vec())
+                .styled(Style::Dashed)
+                .colored(7),
         )
         .sized(310, 240);
     let mut error = Plot::new(Axis::linear("t (s)"), Axis::linear("e (counts)"))
         .titled("error")
-        .with_series(Series::line("predicted", p.time_s.clone(), p.error_counts.clone()).colored(0))
         .sized(310, 240);
-    let limit = r.config.design.command_limit_v;
     let mut command = Plot::new(Axis::linear("t (s)"), Axis::linear("u (V)"))
         .titled("command")
-        .with_series(
-            Series::line("predicted", p.time_s.clone(), p.command_v.clone())
-                .styled(Style::Steps)
-                .colored(0),
-        )
         .with_guide(
             Orientation::Horizontal,
             limit,
@@ -532,17 +538,21 @@ fn run_plots(r: &RunResult, d: &DesignOutcome) -> Vec<Plot> {
             &format!("−{} V", format::number(limit, 3)),
         )
         .sized(310, 240);
-    if let Some(l) = lab {
+    let runs = predicted
+        .map(|p| ("predicted", p, 0))
+        .into_iter()
+        .chain(lab.map(|(name, l)| (name, l, 1)));
+    for (name, s, color) in runs {
         tracking = tracking.with_series(
-            Series::line(lab_name, l.time_s.clone(), l.output_counts.clone()).colored(1),
+            Series::line(name, s.time_s.clone(), s.output_counts.clone()).colored(color),
         );
         error = error.with_series(
-            Series::line(lab_name, l.time_s.clone(), l.error_counts.clone()).colored(1),
+            Series::line(name, s.time_s.clone(), s.error_counts.clone()).colored(color),
         );
         command = command.with_series(
-            Series::line(lab_name, l.time_s.clone(), l.command_v.clone())
+            Series::line(name, s.time_s.clone(), s.command_v.clone())
                 .styled(Style::Steps)
-                .colored(1),
+                .colored(color),
         );
     }
     vec![tracking, error, command]

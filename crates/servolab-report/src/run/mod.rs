@@ -15,11 +15,11 @@
 //! as `figures/NN-name.csv`, so it can be put in a written report.
 
 mod compare;
-mod design;
+pub(crate) mod design;
 mod identification;
 mod state_space;
-mod summary;
-mod trajectory;
+pub(crate) mod summary;
+pub(crate) mod trajectory;
 
 use std::path::PathBuf;
 
@@ -27,7 +27,7 @@ use servolab::pipeline::{LabRig, OutputFile, RunResult};
 
 use crate::error::Result;
 use crate::html::{Block, Document, Figure};
-use crate::plot::{CSV_HEADER, Plot, render_svg, thinned};
+use crate::plot::{Plot, render_panels};
 
 /// The folder of the figure files, which a run writes as a whole (a re-run with fewer figures
 /// leaves none of the old ones).
@@ -97,13 +97,7 @@ impl Figures {
         panels: &[Plot],
         caption: &str,
     ) -> Result<Block> {
-        // The SVG and the CSV draw the same points: those that show.
-        let panels = panels.iter().map(thinned).collect::<Result<Vec<_>>>()?;
-        let svgs = panels.iter().map(render_svg).collect::<Result<Vec<_>>>()?;
-        let mut csv = CSV_HEADER.to_string();
-        for (i, p) in panels.iter().enumerate() {
-            csv.push_str(&p.csv_rows(i + 1));
-        }
+        let (svgs, csv) = render_panels(panels)?;
         Ok(self.push(name, columns, svgs, caption, Some(csv)))
     }
 

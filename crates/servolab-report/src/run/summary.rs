@@ -2,8 +2,11 @@
 //! controllers with every missed specification flagged, the files to hand in and what to try
 //! next. Each sentence is made from the figures of the table beside it.
 
+use servolab::design::evaluate::DesignEvaluation;
+use servolab::design::tune::{Constraints, Score};
 use servolab::export::controller_files::{DesignMethod, MFile};
 use servolab::identify::structure::{Method, Variant};
+use servolab::lab::evaluate::LabEvaluation;
 use servolab::pipeline::{DataSource, DesignOutcome, LabRig, RunResult};
 
 use super::lab_label;
@@ -40,20 +43,53 @@ pub(super) fn lead(r: &RunResult) -> String {
 }
 
 /// A specification a design misses, in words, with what to try.
-#[derive(Debug, Clone, PartialEq)]
-pub(super) struct Miss {
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Miss {
     /// What is missed, with the figure and the limit: "PM 34.4° < 40°".
     pub what: String,
     /// What to try.
     pub advice: String,
 }
 
+/// What the specification checks read: the constraints, the predicted figures, the score over
+/// the model set and the rig's run.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SpecInputs<'a> {
+    /// The limits.
+    pub constraints: &'a Constraints,
+    /// The figures on the chosen model.
+    pub predicted: &'a DesignEvaluation,
+    /// The figures over the model set (Ms).
+    pub score: Option<&'a Score>,
+    /// The run on the rig.
+    pub lab: Option<&'a LabEvaluation>,
+    /// What the rig is called.
+    pub lab_name: &'a str,
+    /// Whether a tuned design of this form exists (the advice names it).
+    pub tuned_exists: bool,
+}
+
 /// Every specification `d` misses: stability, peak command, margins and chatter on the chosen
 /// model (the tuners' constraints), and the beam's travel on the rig.
 pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
+    misses_of(&SpecInputs {
+        constraints: &r.config.design.constraints,
+        predicted: &d.predicted,
+        score: d.score.as_ref(),
+        lab: d.lab.as_ref(),
+        lab_name: lab_label(r),
+        tuned_exists: r
+            .designs
+            .iter()
+            .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned),
+    })
+}
+
+/// Every specification missed by the figures of `s` (as [`misses`]).
+pub(crate) fn misses_of(s: &SpecInputs<'_>) -> Vec<Miss> {
     let mut out = Vec::new();
-    loop_misses(r, d, &mut out);
-    robustness_and_rig_misses(r, d, &mut out);
+    loop_misses(s, &mut out);
+    robustness_and_rig_misses(s, &mut out);
     out
 }
 
@@ -66,9 +102,9 @@ fn push_miss(out: &mut Vec<Miss>, what: String, advice: &str) {
 }
 
 /// The misses of the loop on the chosen model: stability, peak command, GM and PM.
-fn loop_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
-    let c = &r.config.design.constraints;
-    let p = &d.predicted;
+fn loop_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
+    let c = s.constraints;
+    let p = s.predicted;
     if !p.margins.closed_loop_stable {
         push_miss(
             out,
@@ -112,10 +148,7 @@ fn loop_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
                 format::number(pm.phase_margin_deg, 3),
                 format::number(c.min_phase_margin_deg, 3)
             ),
-            if r.designs
-                .iter()
-                .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned)
-            {
+            if s.tuned_exists {
                 "raise ζ or lower ωn of the target, or take the tuned design of this form"
             } else {
                 "raise ζ or lower ωn of the target, or tune this form ([design] tuned_forms)"
@@ -126,9 +159,9 @@ fn loop_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
 
 /// The misses of robustness and on the rig: chatter, Ms over the model set, saturation on the rig,
 /// the bumpers.
-fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
-    let c = &r.config.design.constraints;
-    let p = &d.predicted;
+fn robustness_and_rig_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
+    let c = s.constraints;
+    let p = s.predicted;
     if let Some(chatter) = p.chatter_v
         && chatter > c.max_chatter_v
     {
@@ -142,7 +175,7 @@ fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Mis
             "lower the high-frequency gain (a smaller K or a lead zero nearer z = 1)",
         );
     }
-    if let Some(score) = &d.score
+    if let Some(score) = s.score
         && score.sensitivity_peak > c.max_sensitivity_peak
     {
         push_miss(
@@ -155,7 +188,7 @@ fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Mis
             "lower K or add phase lead where |1 + DG| is smallest (often at the beam mode)",
         );
     }
-    if let Some(lab) = &d.lab
+    if let Some(lab) = s.lab
         && lab.metrics.saturated_fraction > servolab::pipeline::stages::MAX_LAB_SATURATED_FRACTION
     {
         push_miss(
@@ -163,17 +196,17 @@ fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Mis
             format!(
                 "{} % of samples saturated on the {} (limit 5 %)",
                 format::number(100.0 * lab.metrics.saturated_fraction, 3),
-                lab_label(r)
+                s.lab_name
             ),
             "lower K or ωn: the command hits the ±4 V limit",
         );
     }
-    if let Some(lab) = &d.lab
+    if let Some(lab) = s.lab
         && lab.travel.exceeded
     {
         push_miss(
             out,
-            format!("the beam hit the bumpers on the {}", lab_label(r)),
+            format!("the beam hit the bumpers on the {}", s.lab_name),
             "lower the gain: the overshoot is larger than the beam's travel",
         );
     }

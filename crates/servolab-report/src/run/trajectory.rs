@@ -2,6 +2,7 @@
 //! (Figure 5).
 
 use servolab::pipeline::{LabRig, RunResult};
+use servolab::trajectory::Trajectory;
 
 use super::Figures;
 use crate::diagram::{LoopDiagram, render_loop_diagram};
@@ -14,25 +15,7 @@ use crate::plot::{Axis, Marker, Orientation, Plot, Series, Style};
 pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     let tr = &r.trajectory;
     let b = &r.bandwidth;
-    let position = Plot::new(Axis::linear("t (s)"), Axis::linear("r (counts)"))
-        .titled("Position")
-        .with_series(Series::line(
-            "position r",
-            tr.time_s.clone(),
-            tr.position_counts.clone(),
-        ))
-        .sized(470, 240);
-    let velocity = Plot::new(Axis::linear("t (s)"), Axis::linear("ṙ (counts/s)"))
-        .titled("Velocity")
-        .with_series(
-            Series::line(
-                "velocity ṙ",
-                tr.time_s.clone(),
-                tr.velocity_counts_per_s.clone(),
-            )
-            .colored(1),
-        )
-        .sized(470, 240);
+    let [position, velocity] = reference_plots(tr);
     let hz = |w: f64| w / std::f64::consts::TAU;
     let (lo, hi) = (b.suggested_range_rad_s[0], b.suggested_range_rad_s[1]);
     let text = format!(
@@ -73,6 +56,30 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
         "Reference trajectory and the simulated loop",
         blocks,
     ))
+}
+
+/// The reference's position and velocity.
+pub(crate) fn reference_plots(tr: &Trajectory) -> [Plot; 2] {
+    let position = Plot::new(Axis::linear("t (s)"), Axis::linear("r (counts)"))
+        .titled("Position")
+        .with_series(Series::line(
+            "position r",
+            tr.time_s.clone(),
+            tr.position_counts.clone(),
+        ))
+        .sized(470, 240);
+    let velocity = Plot::new(Axis::linear("t (s)"), Axis::linear("ṙ (counts/s)"))
+        .titled("Velocity")
+        .with_series(
+            Series::line(
+                "velocity ṙ",
+                tr.time_s.clone(),
+                tr.velocity_counts_per_s.clone(),
+            )
+            .colored(1),
+        )
+        .sized(470, 240);
+    [position, velocity]
 }
 
 /// The spectrum with the suggested range and the target as vertical lines. The three lines are
