@@ -144,6 +144,8 @@ pub struct LabEvaluateArgs {
     /// Travel from the start, in counts (±), beyond which the beam hits the bumpers.
     #[arg(long, default_value_t = servolab::brief::TRAVEL_LIMIT_COUNTS)]
     pub travel_limit_counts: f64,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -169,6 +171,8 @@ pub struct TrajectoryArgs {
     /// Print CSV (t_s,position_counts,velocity_counts_per_s,acceleration_counts_per_s2).
     #[arg(long, conflicts_with = "json")]
     pub csv: bool,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object with the arrays.
     #[arg(long)]
     pub json: bool,
@@ -325,6 +329,8 @@ pub struct RlocusArgs {
     /// nearest it.
     #[arg(long)]
     pub wn: Option<f64>,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print the whole locus as JSON.
     #[arg(long)]
     pub json: bool,
@@ -343,6 +349,8 @@ pub struct BodeArgs {
     /// Print CSV (omega_rad_s,frequency_hz,magnitude_db,phase_deg).
     #[arg(long, conflicts_with = "json")]
     pub csv: bool,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -355,6 +363,8 @@ pub struct MarginsArgs {
     pub plant: PlantArgs,
     #[command(flatten)]
     pub controller: ControllerArgs,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -370,6 +380,8 @@ pub struct SimulateArgs {
     /// Command limit in volts (±).
     #[arg(long, default_value_t = servolab::brief::COMMAND_LIMIT_V, allow_negative_numbers = true)]
     pub limit_v: f64,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,

@@ -9,6 +9,7 @@ use servolab::lti::margins::{StabilityMargins, margins};
 
 use crate::args::BodeArgs;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
+use crate::figures::{inputs, loop_bode_figure};
 
 #[derive(Serialize)]
 struct Report<'a> {
@@ -24,6 +25,10 @@ pub fn run(args: &BodeArgs) -> Result<()> {
     let grid = default_grid(loop_gain, args.points)?;
     let response = frequency_response(loop_gain, &grid)?;
     let m = margins(loop_gain)?;
+    args.figure.write(
+        || loop_bode_figure(&the_loop, &grid, &m),
+        &inputs(&args.plant, &args.controller),
+    )?;
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(

@@ -169,7 +169,7 @@ fn encode_data_mat(set: &ExperimentSet) -> Result<Vec<u8>> {
 }
 
 /// True if the two paths name the same existing file (or are equal as written).
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
         _ => a == b,
@@ -201,6 +201,7 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
     let lab = evaluate_on_rig(&rig, &controller, &reference, &options)
         .context("cannot evaluate the controller on the rig")?;
     let source = format!("{source}{}", describe_variation(&args.rig));
+    write_rig_figure(args, &lab.controller.kind().to_string(), &lab.samples)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let report = JsonReport {
@@ -242,6 +243,7 @@ fn evaluate_state_space(
     };
     let lab = super::statespace::evaluate_state_space_file(path, &file.design, rig, &options)?;
     let structure = servolab::statespace::mfile::structure_text(&file.design);
+    write_rig_figure(args, "state space", &lab.samples)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let report = JsonReport {
@@ -273,6 +275,25 @@ fn evaluate_state_space(
         )?;
     }
     Ok(())
+}
+
+/// `--svg` / `--figure-csv` of `lab evaluate`: the run on the rig.
+fn write_rig_figure(args: &LabEvaluateArgs, kind: &str, samples: &LoopSamples) -> Result<()> {
+    let mut inputs = crate::figures::controller_inputs(&args.controller);
+    inputs.extend(args.file.as_deref());
+    inputs.extend(args.rig.rig.as_deref());
+    args.figure.write(
+        || {
+            Ok(servolab_report::single::run_figure(
+                kind,
+                (&samples.time_s, &samples.reference_counts),
+                None,
+                Some(("rig", samples)),
+                args.limit_v,
+            ))
+        },
+        &inputs,
+    )
 }
 
 #[derive(Serialize)]

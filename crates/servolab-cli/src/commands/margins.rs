@@ -3,10 +3,12 @@
 use std::io::Write;
 
 use anyhow::Result;
+use servolab::lti::frequency::default_grid;
 use servolab::lti::margins::{StabilityMargins, margins};
 
 use crate::args::MarginsArgs;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
+use crate::figures::{BODE_POINTS, inputs, loop_bode_figure};
 
 /// "stable (largest pole magnitude …)" or "UNSTABLE (…)".
 pub(crate) fn stability_text(m: &StabilityMargins) -> String {
@@ -27,6 +29,13 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
     let the_loop = servolab::feedback::Loop::new(&controller, &plant)?;
     let loop_gain = the_loop.loop_gain();
     let m = margins(loop_gain)?;
+    args.figure.write(
+        || {
+            let grid = default_grid(loop_gain, BODE_POINTS)?;
+            loop_bode_figure(&the_loop, &grid, &m)
+        },
+        &inputs(&args.plant, &args.controller),
+    )?;
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(&mut out, &m)?;

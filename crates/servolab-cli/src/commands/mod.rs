@@ -13,6 +13,8 @@ mod simulate;
 pub(crate) mod statespace;
 mod trajectory;
 
+pub(crate) use lab::same_file;
+
 use anyhow::Result;
 
 use crate::args::{Cli, Command};

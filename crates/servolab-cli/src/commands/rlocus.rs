@@ -6,13 +6,16 @@ use anyhow::Result;
 use serde::Serialize;
 use servolab::controller::Controller;
 use servolab::design::root_locus::{
-    RootLocus, RootLocusOptions, TargetSolution, gains_for_damping, gains_for_frequency,
-    pick_solution, root_locus,
+    RootLocus, RootLocusOptions, TargetSolution, closed_loop_poles, gains_for_damping,
+    gains_for_frequency, pick_solution, root_locus,
 };
 use servolab::design::targets::{ZPlaneGrid, default_z_plane_grid};
 
+use servolab_report::single::root_locus_figure;
+
 use crate::args::RlocusArgs;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
+use crate::figures::inputs;
 
 #[derive(Serialize)]
 struct Report<'a> {
@@ -28,16 +31,17 @@ pub fn run(args: &RlocusArgs) -> Result<()> {
     let plant = plant_from_args(&args.plant)?;
     // The gain is what the locus varies: K may be left out.
     let mut shape_args = args.controller.clone();
-    if shape_args.controller.is_some()
+    let gain_omitted = shape_args.controller.is_some()
         && !shape_args
             .params
             .iter()
-            .any(|(n, _)| n.trim() == "K" || n.trim() == "k")
-    {
+            .any(|(n, _)| n.trim() == "K" || n.trim() == "k");
+    if gain_omitted {
         shape_args.params.push(("K".into(), 1.0));
     }
-    let controller = controller_from_args(&shape_args, plant.time_base(), "the plant")?;
-    let controller = controller.controller().with_gain(1.0);
+    let given = controller_from_args(&shape_args, plant.time_base(), "the plant")?;
+    let given_gain = (!gain_omitted).then(|| given.controller().gain());
+    let controller = given.controller().with_gain(1.0);
     let shape = servolab::feedback::Loop::unit_gain(&controller, &plant)?
         .loop_gain()
         .clone();
@@ -55,6 +59,19 @@ pub fn run(args: &RlocusArgs) -> Result<()> {
     } else {
         pick_solution(&frequency, args.wn)
     };
+    // The figure's closed-loop poles: at the picked gain, else at the K given.
+    args.figure.write(
+        || {
+            let poles = match picked.map(|p| p.gain).or(given_gain) {
+                Some(k) => closed_loop_poles(&shape, k)?,
+                None => Vec::new(),
+            };
+            let grid = default_z_plane_grid(plant.sample_time_s())?;
+            let kind = controller.kind().to_string();
+            Ok(root_locus_figure(&kind, &grid, &locus, &poles))
+        },
+        &inputs(&args.plant, &args.controller),
+    )?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let grid = default_z_plane_grid(plant.sample_time_s())?;

@@ -35,6 +35,18 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         Some(path) => MFile::read(path)?.predicted_rms_error_counts,
         None => None,
     };
+    args.figure.write(
+        || {
+            Ok(servolab_report::single::run_figure(
+                &controller.kind().to_string(),
+                (&reference.time_s, &reference.position_counts),
+                Some(&run.samples),
+                None,
+                options.command_limit_v,
+            ))
+        },
+        &crate::figures::inputs(&args.plant, &args.controller),
+    )?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let mut report =

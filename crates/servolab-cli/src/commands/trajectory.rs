@@ -12,6 +12,8 @@ pub fn run(args: &TrajectoryArgs) -> Result<()> {
     let time_base = Discrete::new(args.sample_time_s)?;
     let r = build_trajectory(&TrajectorySpec::brief(), time_base)
         .context("cannot build the reference trajectory")?;
+    args.figure
+        .write(|| Ok(servolab_report::single::reference_figure(&r)), &[])?;
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer(&mut out, &r)?;
