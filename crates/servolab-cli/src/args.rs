@@ -63,6 +63,10 @@ pub enum Command {
     /// D/A and encoder quantization, amplifier limits).
     #[command(subcommand)]
     Lab(LabCommand),
+    /// The interactive designer in the browser (127.0.0.1 only): drag the controller's zeros and
+    /// poles on the root locus, set the gain, and see every panel and figure on the model and on
+    /// the virtual rig at once; save the lab's .m and the design JSON.
+    Studio(crate::commands::studio::StudioArgs),
 }
 
 /// The subcommands of `servolab lab`.

@@ -194,7 +194,10 @@ fn lab_evaluate_and_trajectory_figures() {
     let (svg, csv, _) = figure(dir.path(), "trajectory", &["trajectory", "--json"]);
     let s = series(&csv);
     assert_eq!(s["position r"].len(), 126);
-    let peak = s["velocity ṙ"].iter().map(|p| p.2.abs()).fold(0.0f64, f64::max);
+    let peak = s["velocity ṙ"]
+        .iter()
+        .map(|p| p.2.abs())
+        .fold(0.0f64, f64::max);
     // DOMAIN.md: the reference's peak velocity is 1500 counts/s, reached at the samples by the
     // 2 s move at its midpoint t = 2.0 s (3/2 · 2000 counts / 2 s).
     assert!((peak - 1500.0).abs() < 1e-6, "{peak}");

@@ -11,6 +11,7 @@ mod rlocus;
 mod run;
 mod simulate;
 pub(crate) mod statespace;
+pub(crate) mod studio;
 mod trajectory;
 
 pub(crate) use lab::same_file;
@@ -35,5 +36,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bode(args) => bode::run(&args),
         Command::Margins(args) => margins::run(&args),
         Command::Statespace(args) => statespace::run(&args),
+        Command::Studio(args) => studio::run(&args),
     }
 }

@@ -159,10 +159,14 @@ impl Browser {
         result["result"]["value"].clone()
     }
 
-    /// Polls `condition` (a JavaScript expression) until it is true, for at most `timeout`.
+    /// Polls `condition` (a JavaScript expression; one that throws, e.g. while the page loads,
+    /// counts as false) until it is true, for at most `timeout`.
     pub fn wait_for(&mut self, condition: &str, timeout: Duration) {
         let start = Instant::now();
-        while self.eval(condition) != json!(true) {
+        let guarded = format!(
+            "(() => {{ try {{ return ({condition}); }} catch (e) {{ return false; }} }})()"
+        );
+        while self.eval(&guarded) != json!(true) {
             assert!(
                 start.elapsed() < timeout,
                 "timed out after {timeout:?} waiting for {condition}"
