@@ -63,6 +63,10 @@ pub enum Command {
     /// D/A and encoder quantization, amplifier limits).
     #[command(subcommand)]
     Lab(LabCommand),
+    /// The interactive designer in the browser (127.0.0.1 only): drag the controller's zeros and
+    /// poles on the root locus, set the gain, and see every panel and figure on the model and on
+    /// the virtual rig at once; save the lab's .m and the design JSON.
+    Studio(crate::commands::studio::StudioArgs),
 }
 
 /// The subcommands of `servolab lab`.
@@ -145,6 +149,8 @@ pub struct LabEvaluateArgs {
     /// Travel from the start, in counts (±), beyond which the beam hits the bumpers.
     #[arg(long, default_value_t = servolab::brief::TRAVEL_LIMIT_COUNTS)]
     pub travel_limit_counts: f64,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -170,6 +176,8 @@ pub struct TrajectoryArgs {
     /// Print CSV (t_s,position_counts,velocity_counts_per_s,acceleration_counts_per_s2).
     #[arg(long, conflicts_with = "json")]
     pub csv: bool,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object with the arrays.
     #[arg(long)]
     pub json: bool,
@@ -326,6 +334,8 @@ pub struct RlocusArgs {
     /// nearest it.
     #[arg(long)]
     pub wn: Option<f64>,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print the whole locus as JSON.
     #[arg(long)]
     pub json: bool,
@@ -344,6 +354,8 @@ pub struct BodeArgs {
     /// Print CSV (omega_rad_s,frequency_hz,magnitude_db,phase_deg).
     #[arg(long, conflicts_with = "json")]
     pub csv: bool,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -356,6 +368,8 @@ pub struct MarginsArgs {
     pub plant: PlantArgs,
     #[command(flatten)]
     pub controller: ControllerArgs,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -371,6 +385,8 @@ pub struct SimulateArgs {
     /// Command limit in volts (±).
     #[arg(long, default_value_t = servolab::brief::COMMAND_LIMIT_V, allow_negative_numbers = true)]
     pub limit_v: f64,
+    #[command(flatten)]
+    pub figure: crate::figures::FigureArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,

@@ -180,7 +180,7 @@ fn encode_data_mat(set: &ExperimentSet) -> Result<Vec<u8>> {
 }
 
 /// True if the two paths name the same existing file (or are equal as written).
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
         _ => a == b,
@@ -213,6 +213,7 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
         .context("cannot evaluate the controller on the rig")?;
     let source = format!("{source}{}", describe_variation(&args.rig));
     let missed = show::run_specs(&lab.metrics, &reference, &show::limits_for(args.limit_v));
+    write_rig_figure(args, &lab.controller.kind().to_string(), &lab.samples)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let report = JsonReport {
@@ -259,6 +260,7 @@ fn evaluate_state_space(
     let structure = servolab::statespace::mfile::structure_text(&file.design);
     let reference = lab.samples.reference_counts.clone();
     let missed = show::run_specs(&lab.metrics, &reference, &show::limits_for(args.limit_v));
+    write_rig_figure(args, "state space", &lab.samples)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let report = JsonReport {
@@ -290,6 +292,25 @@ fn evaluate_state_space(
         print_samples(&mut out, &lab.samples)?;
     }
     show::write_predicted(&mut out, file.predicted_rms_error_counts)
+}
+
+/// `--svg` / `--figure-csv` of `lab evaluate`: the run on the rig.
+fn write_rig_figure(args: &LabEvaluateArgs, kind: &str, samples: &LoopSamples) -> Result<()> {
+    let mut inputs = crate::figures::controller_inputs(&args.controller);
+    inputs.extend(args.file.as_deref());
+    inputs.extend(args.rig.rig.as_deref());
+    args.figure.write(
+        || {
+            Ok(servolab_report::single::run_figure(
+                kind,
+                (&samples.time_s, &samples.reference_counts),
+                None,
+                Some(("rig", samples)),
+                args.limit_v,
+            ))
+        },
+        &inputs,
+    )
 }
 
 #[derive(Serialize)]

@@ -12,7 +12,10 @@ mod run;
 mod show;
 mod simulate;
 pub(crate) mod statespace;
+pub(crate) mod studio;
 mod trajectory;
+
+pub(crate) use lab::same_file;
 
 use anyhow::Result;
 
@@ -34,5 +37,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bode(args) => bode::run(&args),
         Command::Margins(args) => margins::run(&args),
         Command::Statespace(args) => statespace::run(&args),
+        Command::Studio(args) => studio::run(&args),
     }
 }
