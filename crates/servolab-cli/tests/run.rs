@@ -192,6 +192,27 @@ fn check_report(html: &str, library: &servolab::pipeline::RunResult) {
         assert!(ids.iter().any(|i| i == id), "missing section {id}: {ids:?}");
     }
     assert_eq!(ids[0], "summary", "the results come first");
+    // The summary lists every file to hand in, Part II's too, and Part II's best lab RMS.
+    let summary: String = doc
+        .select(&select("section#summary"))
+        .flat_map(|s| s.text())
+        .collect();
+    let ss = &library.state_space;
+    for d in &ss.designs {
+        let file = format!("controllers/{}", d.file_name);
+        assert!(summary.contains(&file), "{file} is not in the summary");
+    }
+    let best = &ss.designs[ss.best().unwrap()];
+    let rms =
+        servolab_report::format::number(best.lab.as_ref().unwrap().metrics.rms_error_counts, 4);
+    let sentence = format!(
+        "best design: {} (controllers/{}), lab RMS {rms} counts",
+        best.name, best.file_name
+    );
+    assert!(
+        summary.contains(&sentence),
+        "'{sentence}' not in: {summary}"
+    );
     // Every model's "physically sensible" and "residuals in words" sentences (computed by the
     // core) are printed in the selection section.
     let selection: String = doc
@@ -444,6 +465,8 @@ fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
     std::fs::write(out.join("notes.txt"), b"keep").unwrap();
     std::fs::write(out.join("figures/99-old.svg"), b"<svg/>").unwrap();
     std::fs::write(out.join("designs/p-analytic.json"), b"{}").unwrap();
+    // An earlier run's lab file that this run does not write (other initials, say).
+    std::fs::write(out.join("controllers/gpslead.m"), b"% lead\nK = 1;\n").unwrap();
     assert!(run_into(&out, &["--seed", "1"]).status.success());
     let mut expected = expected_files();
     expected.push("notes.txt".into());
@@ -455,6 +478,10 @@ fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
     assert_eq!(others, expected);
     assert!(!figures.is_empty(), "the re-run wrote no figures");
     assert!(!figures.contains(&PathBuf::from("figures/99-old.svg")));
+    assert!(
+        !out.join("controllers/gpslead.m").exists(),
+        "controllers/ is the run's"
+    );
 }
 
 #[test]

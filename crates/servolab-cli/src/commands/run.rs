@@ -10,13 +10,15 @@
 //!   figures/NN-name.svg, .csv      every figure of the report, and its data
 //!   summary.json                   predicted and lab figures of every design
 //!   model.json                     the chosen model (accepted by --model)
-//!   controllers/<initials><type>.m the submitted controller of each form
+//!   controllers/<initials><type>.m the submitted controller of each form, and each Part II
+//!                                  design (<initials>ss….m)
 //!   designs/<type>-<method>.json   every design (method pole-placement or tuned) with its plant
 //!   data.mat, data.rig.json        the rig's experiments and its parameters (rig runs only)
 //! ```
 //!
-//! Re-running replaces these files and keeps everything else in the folder; an input file is never
-//! overwritten (a `--data` file inside the output folder is refused if it has an output's name).
+//! Re-running replaces these files and keeps everything else in the folder, except in
+//! `controllers/`, `designs/` and `figures/`, which are the run's and written as a whole; an
+//! input file is never overwritten (a `--data` file inside the output folder is refused if it has an output's name).
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -25,7 +27,7 @@ use anyhow::{Context, Result, bail};
 use servolab::export::transaction::OutputTransaction;
 use servolab::export::{Overwrite, write_atomic};
 use servolab::pipeline::config::{EXAMPLE_CONFIG, RunConfig};
-use servolab::pipeline::{DESIGNS_FOLDER, OutputFile, RunResult, run_pipeline};
+use servolab::pipeline::{CONTROLLERS_FOLDER, DESIGNS_FOLDER, OutputFile, RunResult, run_pipeline};
 use servolab_report::run::FIGURES_FOLDER;
 
 use crate::args::{ConfigCommand, RunArgs};
@@ -53,6 +55,7 @@ fn run_into(args: &RunArgs, config: &RunConfig, transaction: OutputTransaction) 
     files.extend(report.into_outputs());
     refuse_overwriting_inputs(config, &out_dir, &files)?;
     transaction
+        .replacing_folder(CONTROLLERS_FOLDER)
         .replacing_folder(DESIGNS_FOLDER)
         .replacing_folder(FIGURES_FOLDER)
         .commit(
@@ -182,9 +185,7 @@ fn print_summary(
             out,
             "{:<8} {:<14} {:<48} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
             row.kind.to_string(),
-            row.structure
-                .as_ref()
-                .map_or(row.method.name(), |s| s.method_name()),
+            row.method.name(),
             params.join(" "),
             opt(row.predicted_rms_error_counts, 2),
             opt(row.lab_rms_error_counts, 2),

@@ -4,7 +4,7 @@
 use servolab::export::controller_files::DesignMethod;
 use servolab::pipeline::RunResult;
 
-use super::{Figures, lab_label};
+use super::{Figures, lab_label, lab_rig_name};
 use crate::error::Result;
 use crate::format;
 use crate::html::{Block, Section, Table};
@@ -21,10 +21,7 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
         .map(|row| {
             vec![
                 format!("{}{}", row.kind, if row.submitted { " *" } else { "" }),
-                row.structure
-                    .as_ref()
-                    .map_or(row.method.name(), |s| s.method_name())
-                    .into(),
+                row.method.name().into(),
                 row.parameters
                     .iter()
                     .map(|(n, v)| format!("{n} = {}", format::number(*v, 5)))
@@ -143,7 +140,7 @@ fn discussion(r: &RunResult) -> String {
     format!(
         "Predicted → measured RMS of the submitted designs: {}.{extremes} The prediction is the linear loop on the chosen model; the {} adds what the model leaves out: Coulomb and static friction, quantization of the command and of the angle, amplifier limits and the beam mode.",
         parts.join("; "),
-        lab_label(r)
+        lab_rig_name(r)
     )
 }
 
@@ -206,6 +203,7 @@ fn tradeoff(r: &RunResult, figures: &mut Figures) -> Result<Block> {
                     match d.method {
                         DesignMethod::PolePlacement => "",
                         DesignMethod::Tuned => " tuned",
+                        DesignMethod::Lqr => " LQR",
                     }
                 ),
             );

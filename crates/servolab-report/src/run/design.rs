@@ -7,7 +7,7 @@ use servolab::pipeline::{DesignOutcome, RunResult};
 use servolab::simulate::LoopSamples;
 
 use super::summary::misses;
-use super::{Figures, lab_label};
+use super::{Figures, lab_label, lab_rig_name};
 use crate::error::Result;
 use crate::format;
 use crate::html::{Block, Section, Table};
@@ -93,7 +93,7 @@ fn design_block(
             3,
             &run_plots(r, d),
             &match r.lab_rig {
-                Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_label(r)),
+                Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_rig_name(r)),
                 None => format!("{name} on the trajectory: tracking, error and command, predicted (not run on a rig)."),
             },
         )?,
@@ -142,7 +142,7 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
         out.push_str(&format!(
             " On the {} the beam never moves: the RMS error {} counts is the reference's own, \
              because the command peaks at {} V, below the {} V that breaks the friction away.",
-            lab_label(r),
+            lab_rig_name(r),
             format::number(m.rms_error_counts, 4),
             format::number(m.peak_command_v, 3),
             format::optional(r.identification.friction.static_v, 3)
@@ -152,7 +152,7 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
     if let Some(p) = d.predicted.rms_error_counts {
         out.push_str(&format!(
             " On the {} the RMS is {} counts against {} predicted ({:+.1} %).",
-            lab_label(r),
+            lab_rig_name(r),
             format::number(m.rms_error_counts, 4),
             format::number(p, 4),
             100.0 * (m.rms_error_counts / p - 1.0)

@@ -157,11 +157,21 @@ fn slug(name: &str) -> String {
     out.trim_end_matches('-').to_string()
 }
 
-/// What the lab figures come from, for column heads and legends.
+/// The lab figures' name in column heads and legends ("lab RMS", as `summary.json`'s `lab_*`
+/// keys): "lab" is the virtual rig's run, as the summary's first line says.
 pub(crate) fn lab_label(r: &RunResult) -> &'static str {
     match r.lab_rig {
-        Some(LabRig::DataRig) => "rig",
-        Some(LabRig::Generic) => "generic rig",
+        Some(LabRig::DataRig) => "lab",
+        Some(LabRig::Generic) => "lab (generic rig)",
+        None => "lab (not run)",
+    }
+}
+
+/// The rig the lab figures come from, in sentences ("on the virtual rig").
+pub(crate) fn lab_rig_name(r: &RunResult) -> &'static str {
+    match r.lab_rig {
+        Some(LabRig::DataRig) => "virtual rig",
+        Some(LabRig::Generic) => "generic virtual rig",
         None => "rig (not run)",
     }
 }

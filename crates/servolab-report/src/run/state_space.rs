@@ -4,13 +4,13 @@
 
 use servolab::pipeline::RunResult;
 use servolab::pipeline::state_space::{
-    Coordinates, ENSEMBLE_SATURATION_LIMIT, ENSEMBLE_SEEDS, ENSEMBLE_VARIATION, GainChoice,
-    StateSpaceOutcome, StateSpaceStage,
+    Coordinates, ENSEMBLE_SATURATION_LIMIT, ENSEMBLE_SEEDS, ENSEMBLE_VARIATION, FEEDFORWARD,
+    GainChoice, NBAR, Realization, StateSpaceOutcome, StateSpaceStage,
 };
 use servolab::statespace::ComplexValue;
 use servolab::statespace::estimator::GainForm;
 
-use super::{Figures, lab_label};
+use super::{Figures, lab_label, lab_rig_name};
 use crate::error::Result;
 use crate::format;
 use crate::html::{Block, Section, Table};
@@ -19,11 +19,17 @@ use crate::plot::{Axis, Marker, Orientation, Plot, Series, Style};
 /// The Part II section.
 pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     let ss = &r.state_space;
-    let mut blocks = realization_blocks(ss);
-    blocks.push(Block::Paragraph(choices_text(r, ss)));
-    blocks.push(Block::Table(design_table(r, ss)));
-    for (name, reason) in &ss.failures {
-        blocks.push(Block::Paragraph(format!("No {name} design: {reason}")));
+    let mut blocks = Vec::new();
+    if let Some(realization) = &ss.realization {
+        blocks.extend(realization_blocks(realization));
+        blocks.push(Block::Paragraph(choices_text(r, ss)));
+        blocks.push(Block::Table(design_table(r, ss)));
+    }
+    for f in &ss.failures {
+        blocks.push(Block::Paragraph(format!(
+            "No {} design: {}",
+            f.design, f.reason
+        )));
     }
     if !ss.designs.is_empty() {
         blocks.push(Block::Paragraph(discussion(r, ss)));
@@ -54,8 +60,7 @@ fn list(values: &[f64]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-fn realization_blocks(ss: &StateSpaceStage) -> Vec<Block> {
-    let z = &ss.realization;
+fn realization_blocks(z: &Realization) -> Vec<Block> {
     let coordinates = match z.coordinates {
         Coordinates::PositionVelocity => {
             "physical coordinates, a steady ramp being the state [r, ṙ]"
@@ -99,14 +104,28 @@ fn realization_blocks(ss: &StateSpaceStage) -> Vec<Block> {
 }
 
 fn choices_text(r: &RunResult, ss: &StateSpaceStage) -> String {
-    let t = &r.target;
-    let mode = ss.realization.mode.map_or(String::new(), |(w, _)| {
-        format!(
-            ", the beam-mode pair at its identified ωr = {} rad/s with ζ raised to {}",
-            format::number(w, 4),
-            servolab::pipeline::state_space::MODE_DAMPING
-        )
-    });
+    let c = &r.config.statespace;
+    let mode = ss
+        .realization
+        .as_ref()
+        .and_then(|z| z.mode)
+        .map_or(String::new(), |(w, _)| {
+            format!(
+                ", the beam-mode pair at its identified ωr = {} rad/s with ζ raised to {}",
+                format::number(w, 4),
+                format::number(c.mode_damping_ratio, 3)
+            )
+        });
+    let (zeta, wn) = (
+        c.damping_ratio.unwrap_or(r.target.damping_ratio),
+        c.natural_frequency_rad_s
+            .unwrap_or(r.target.natural_frequency_rad_s),
+    );
+    let target = if (zeta, wn) == (r.target.damping_ratio, r.target.natural_frequency_rad_s) {
+        "Part I's target"
+    } else {
+        "the [statespace] target"
+    };
     let friction = match ss
         .designs
         .iter()
@@ -130,10 +149,13 @@ fn choices_text(r: &RunResult, ss: &StateSpaceStage) -> String {
         GainChoice::PolePlacement { .. } => None,
     });
     format!(
-        "Pole placement uses Part I's target: the dominant pair at ζ = {}, ωn = {} rad/s (z = e^(sT)){mode}; integral action adds a real pole at s = −ωn with conditional integration as anti-windup. The reference enters as N̄ r (the counterpart of Part I's error-driven loop) or as trajectory feed-forward u = u_ff − K(x̂ − x_r), x_r = Nx r + Nv ṙ, with {friction}.{} Every design uses the current estimator with the steady-state Kalman gain (0.15 V input disturbance through Γ, 1/12 count² quantization noise), fed the applied command; its gain L is the current-form Lc, MATLAB dlqe's M (python-control's L is Φ·M).",
-        format::number(t.damping_ratio, 3),
-        format::number(t.natural_frequency_rad_s, 4),
-        lqr.unwrap_or_default()
+        "Pole placement uses {target}: the dominant pair at ζ = {}, ωn = {} rad/s (z = e^(sT)){mode}; integral action adds a real pole at s = −{}ωn with conditional integration as anti-windup. The reference enters as N̄ r (the counterpart of Part I's error-driven loop) or as trajectory feed-forward u = u_ff − K(x̂ − x_r), x_r = Nx r + Nv ṙ, with {friction}.{} Every design uses the current estimator with the steady-state Kalman gain (an input disturbance of {} V standard deviation through Γ, the {}-count encoder step as measurement noise of variance step²/12), fed the applied command; its gain L is the current-form Lc, MATLAB dlqe's M (python-control's L is Φ·M).",
+        format::number(zeta, 3),
+        format::number(wn, 4),
+        format::number(c.integrator_pole_factor, 3),
+        lqr.unwrap_or_default(),
+        format::number(c.kalman_input_noise_v, 3),
+        format::number(c.kalman_quantization_counts, 3),
     )
 }
 
@@ -213,7 +235,7 @@ fn design_table(r: &RunResult, ss: &StateSpaceStage) -> Table {
         .collect(),
         rows,
         caption: format!(
-            "Part II designs; every one is written as controllers/<file> (the comment line names its structure). The best design is the lowest rig RMS among those that stay within the limit and clip at most {} % of the samples on every varied rig.",
+            "Part II designs; every one is written as controllers/<file> (the comment line names its structure). The best design is the lowest lab RMS among those that stay within the limit and clip at most {} % of the samples on every varied rig.",
             format::number(100.0 * ENSEMBLE_SATURATION_LIMIT, 3)
         ),
     }
@@ -249,7 +271,7 @@ fn discussion(r: &RunResult, ss: &StateSpaceStage) -> String {
     };
     let mut text = String::new();
     let by_name = |name: &str| ss.designs.iter().find(|d| d.name == name);
-    if let (Some(nbar), Some(ff)) = (by_name("placed, N̄"), by_name("placed, feed-forward")) {
+    if let (Some(nbar), Some(ff)) = (by_name(NBAR), by_name(FEEDFORWARD)) {
         text.push_str(&format!(
             "At the same poles, state feedback with N̄ gives {} counts RMS ({which}); the trajectory feed-forward brings it to {} counts: the loop no longer waits for an error to move, so the poles only have to correct what the model does not predict. ",
             format::number(figure_of(nbar), 4),
@@ -333,7 +355,7 @@ fn per_design(
 ) -> Plot {
     let mut plot = Plot::new(Axis::linear("t (s)"), Axis::linear(y_label))
         .titled(title)
-        .sized(470, 260);
+        .sized(470, 320);
     for (i, d) in ss.designs.iter().enumerate() {
         if let Some((t, v)) = pick(d) {
             plot = plot.with_series(Series::line(&d.name, t, v).styled(style).colored(i));
@@ -371,12 +393,12 @@ fn figure_blocks(r: &RunResult, ss: &StateSpaceStage, figures: &mut Figures) -> 
         &format!(
             "Part II: the estimator's position error on the design model when x̂(0) is {} counts off (it decays at the estimator poles while the loop tracks){}.",
             format::number(servolab::pipeline::state_space::ESTIMATOR_START_ERROR_COUNTS, 3),
-            if on_rig { format!(", and what the estimate misses of the measurement on the {lab}") } else { String::new() }
+            if on_rig { format!(", and what the estimate misses of the measurement on the {}", lab_rig_name(r)) } else { String::new() }
         ),
     )?);
     if on_rig {
         blocks.push(figures.plot(
-            "state-space predicted against rig",
+            "state-space predicted against lab",
             1,
             &[predicted_against_rig(r, ss)],
             &format!("Predicted against {lab} RMS of every Part I design (○) and Part II design (×); on the dashed line the prediction is exact."),

@@ -4,9 +4,9 @@
 
 use servolab::export::controller_files::{DesignMethod, MFile};
 use servolab::identify::structure::{Method, Variant};
-use servolab::pipeline::{DataSource, DesignOutcome, LabRig, RunResult};
+use servolab::pipeline::{CONTROLLERS_FOLDER, DataSource, DesignOutcome, LabRig, RunResult};
 
-use super::lab_label;
+use super::{lab_label, lab_rig_name};
 use crate::format;
 use crate::html::{Block, Section, Table};
 
@@ -26,10 +26,10 @@ pub(super) fn lead(r: &RunResult) -> String {
     };
     let lab = match r.lab_rig {
         Some(LabRig::DataRig) => {
-            "Every design is also run on the virtual rig that made the data (friction, quantization, saturation, the beam mode): predicted against measured.".to_string()
+            "Every design is also run on the virtual rig that made the data (friction, quantization, saturation, the beam mode): “lab” figures (lab RMS, lab peak |v|, lab hold error) are that run's, measured against predicted.".to_string()
         }
         Some(LabRig::Generic) => format!(
-            "Lab figures come from a GENERIC virtual rig sampled at T = {} s (the data's sample time), not from the hardware that produced your data: read them as indicative only.",
+            "“Lab” figures (lab RMS, lab peak |v|, lab hold error) come from a GENERIC virtual rig sampled at T = {} s (the data's sample time), not from the hardware that produced your data: read them as indicative only.",
             r.lab_sample_time_s.unwrap_or(r.trajectory.sample_time_s())
         ),
         None => {
@@ -163,7 +163,7 @@ fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Mis
             format!(
                 "{} % of samples saturated on the {} (limit 5 %)",
                 format::number(100.0 * lab.metrics.saturated_fraction, 3),
-                lab_label(r)
+                lab_rig_name(r)
             ),
             "lower K or ωn: the command hits the ±4 V limit",
         );
@@ -173,7 +173,7 @@ fn robustness_and_rig_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Mis
     {
         push_miss(
             out,
-            format!("the beam hit the bumpers on the {}", lab_label(r)),
+            format!("the beam hit the bumpers on the {}", lab_rig_name(r)),
             "lower the gain: the overshoot is larger than the beam's travel",
         );
     }
@@ -277,6 +277,7 @@ pub(super) fn section(r: &RunResult) -> Section {
                 format::number(c.max_chatter_v, 3)
             ),
         }),
+        Block::Paragraph(part_two(r)),
         Block::Paragraph(hand_in(r, &submitted)),
     ];
     blocks.push(Block::Paragraph("Next steps:".into()));
@@ -284,17 +285,52 @@ pub(super) fn section(r: &RunResult) -> Section {
     Section::new("summary", "Results", blocks)
 }
 
+/// Part II's best design in one sentence: its name, file, lab (or predicted) RMS and peak, and
+/// its median on the varied rigs; or why there is none.
+fn part_two(r: &RunResult) -> String {
+    let ss = &r.state_space;
+    let Some(best) = ss.best().map(|i| &ss.designs[i]) else {
+        let why: Vec<String> = ss
+            .failures
+            .iter()
+            .map(|f| format!("{}: {}", f.design, f.reason))
+            .collect();
+        return format!("Part II (state space): no design. {}.", why.join("; "));
+    };
+    let (source, m) = match &best.lab {
+        Some(l) => (lab_label(r), &l.metrics),
+        None => ("predicted", &best.predicted.metrics),
+    };
+    let ensemble = best.ensemble.as_ref().map_or(String::new(), |e| {
+        format!(
+            "; median {} counts on {} rigs varied by up to ±{} %",
+            format::number(e.median_rms_error_counts, 4),
+            e.seeds.len(),
+            format::number(100.0 * e.variation_fraction, 3)
+        )
+    });
+    format!(
+        "Part II (state space), best design: {} ({CONTROLLERS_FOLDER}/{}), {source} RMS {} counts with a peak command of {} V (predicted {} counts){ensemble}; every Part II design is in its section's table.",
+        best.name,
+        best.file_name,
+        format::number(m.rms_error_counts, 4),
+        format::number(m.peak_command_v, 3),
+        format::number(best.predicted.metrics.rms_error_counts, 4),
+    )
+}
+
 fn hand_in(r: &RunResult, submitted: &[&DesignOutcome]) -> String {
     let files: Vec<String> = submitted
         .iter()
         .filter_map(|d| MFile::file_name(&r.config.initials, d.kind).ok())
-        .map(|name| format!("controllers/{name}"))
+        .chain(r.state_space.designs.iter().map(|d| d.file_name.clone()))
+        .map(|name| format!("{CONTROLLERS_FOLDER}/{name}"))
         .collect();
     if files.is_empty() {
         return "No controller file was written: no design could be made.".into();
     }
     format!(
-        "Files to hand in: {} (each holds its predicted RMS); every figure of this report is also in figures/ as SVG with its data as CSV.",
+        "Files to hand in: {} (each holds its predicted RMS; the ss files are Part II's); every figure of this report is also in figures/ as SVG with its data as CSV.",
         files.join(", ")
     )
 }

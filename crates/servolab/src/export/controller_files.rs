@@ -246,7 +246,7 @@ pub const DESIGN_VERSION: u32 = 1;
 
 /// How a design was obtained. One name for each in tables, file names and JSON:
 /// [`DesignMethod::name`], [`DesignMethod::file_name_part`], and `"pole_placement"` /
-/// `"tuned"` in JSON (`"analytic"`, the name before, still reads as pole placement).
+/// `"tuned"` / `"lqr"` in JSON (`"analytic"`, the name before, still reads as pole placement).
 ///
 /// ```
 /// use servolab::export::controller_files::DesignMethod;
@@ -254,6 +254,9 @@ pub const DESIGN_VERSION: u32 = 1;
 /// assert_eq!((m.name(), m.file_name_part()), ("pole placement", "pole-placement"));
 /// assert_eq!(serde_json::to_string(&m).unwrap(), "\"pole_placement\"");
 /// assert_eq!(serde_json::from_str::<DesignMethod>("\"analytic\"").unwrap(), m);
+/// let lqr = DesignMethod::Lqr;
+/// assert_eq!((lqr.name(), lqr.file_name_part()), ("LQR", "lqr"));
+/// assert_eq!(serde_json::to_string(&lqr).unwrap(), "\"lqr\"");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -263,22 +266,28 @@ pub enum DesignMethod {
     PolePlacement,
     /// Automatic tuning ([`crate::design::tune`]).
     Tuned,
+    /// The linear-quadratic regulator (`dlqr`, a Part II state-space design:
+    /// [`crate::statespace::riccati`]).
+    Lqr,
 }
 
 impl DesignMethod {
-    /// The name in tables and captions: "pole placement", "tuned".
+    /// The name in tables and captions: "pole placement", "tuned", "LQR".
     pub fn name(self) -> &'static str {
         match self {
             DesignMethod::PolePlacement => "pole placement",
             DesignMethod::Tuned => "tuned",
+            DesignMethod::Lqr => "LQR",
         }
     }
 
-    /// The name in file names (`designs/lead-pole-placement.json`): "pole-placement", "tuned".
+    /// The name in file names (`designs/lead-pole-placement.json`): "pole-placement", "tuned",
+    /// "lqr".
     pub fn file_name_part(self) -> &'static str {
         match self {
             DesignMethod::PolePlacement => "pole-placement",
             DesignMethod::Tuned => "tuned",
+            DesignMethod::Lqr => "lqr",
         }
     }
 }

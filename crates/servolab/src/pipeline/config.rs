@@ -35,6 +35,8 @@ pub struct RunConfig {
     pub design: DesignConfig,
     /// Evaluation on the virtual rig.
     pub lab: LabConfig,
+    /// Part II, the state-space designs.
+    pub statespace: StateSpaceConfig,
 }
 
 impl Default for RunConfig {
@@ -47,6 +49,7 @@ impl Default for RunConfig {
             trajectory: TrajectorySpec::brief(),
             design: DesignConfig::default(),
             lab: LabConfig::default(),
+            statespace: StateSpaceConfig::default(),
         }
     }
 }
@@ -251,6 +254,160 @@ pub enum LabEvaluation {
     Never,
 }
 
+/// A Part II design ([`crate::pipeline::state_space`]): the name of its `[statespace] designs`
+/// entry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StateSpaceDesign {
+    /// Pole placement, the reference through N̄ (`<initials>ss.m`).
+    Nbar,
+    /// Pole placement with trajectory and friction feed-forward (`<initials>sst.m`).
+    Feedforward,
+    /// As `feedforward`, with integral action (`<initials>ssit.m`).
+    Integral,
+    /// LQR by Bryson's rule with trajectory and friction feed-forward (`<initials>ssqt.m`).
+    Lqr,
+}
+
+/// Part II, the state-space designs (`[statespace]`; what each key does:
+/// [`crate::pipeline::state_space`]). Every key is optional; the defaults are those of
+/// [`EXAMPLE_CONFIG`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StateSpaceConfig {
+    /// The designs to make, each once (default: all four, in the order of [`StateSpaceDesign`]).
+    pub designs: Vec<StateSpaceDesign>,
+    /// ζ of the dominant closed-loop pair; default `design.damping_ratio` (Part I's target).
+    pub damping_ratio: Option<f64>,
+    /// ωn of the dominant pair, rad/s; default Part I's target ωn.
+    pub natural_frequency_rad_s: Option<f64>,
+    /// The beam-mode pair keeps its identified frequency with its damping raised to at least
+    /// this (default 0.1).
+    pub mode_damping_ratio: f64,
+    /// A model without a mode: every pole beyond the dominant pair at s = −this × ωn (default 3).
+    pub extra_pole_factor: f64,
+    /// The integrator's pole at s = −this × ωn (default 1).
+    pub integrator_pole_factor: f64,
+    /// Bryson's largest position error, counts (default 50).
+    pub bryson_position_counts: f64,
+    /// Bryson's largest velocity, counts/s; default the reference's peak velocity.
+    pub bryson_velocity_counts_per_s: Option<f64>,
+    /// Bryson's largest beam-mode deflection, counts, and that times ωr of its rate (default 20).
+    pub bryson_mode_counts: f64,
+    /// Bryson's largest command, volts; default `design.command_limit_v`.
+    pub bryson_command_v: Option<f64>,
+    /// The Kalman filter's input disturbance (entering through Γ), standard deviation in volts
+    /// (default 0.15, about the brush friction).
+    pub kalman_input_noise_v: f64,
+    /// The Kalman filter's measurement noise: the encoder's quantization step, counts; the
+    /// variance is step²/12 (default 1).
+    pub kalman_quantization_counts: f64,
+}
+
+impl Default for StateSpaceConfig {
+    fn default() -> Self {
+        use super::state_space as ss;
+        StateSpaceConfig {
+            designs: vec![
+                StateSpaceDesign::Nbar,
+                StateSpaceDesign::Feedforward,
+                StateSpaceDesign::Integral,
+                StateSpaceDesign::Lqr,
+            ],
+            damping_ratio: None,
+            natural_frequency_rad_s: None,
+            mode_damping_ratio: ss::MODE_DAMPING,
+            extra_pole_factor: ss::EXTRA_POLE_FACTOR,
+            integrator_pole_factor: ss::INTEGRATOR_POLE_FACTOR,
+            bryson_position_counts: ss::BRYSON_POSITION_COUNTS,
+            bryson_velocity_counts_per_s: None,
+            bryson_mode_counts: ss::BRYSON_MODE_COUNTS,
+            bryson_command_v: None,
+            kalman_input_noise_v: ss::KALMAN_INPUT_NOISE_V,
+            kalman_quantization_counts: ss::KALMAN_QUANTIZATION_COUNTS,
+        }
+    }
+}
+
+impl StateSpaceConfig {
+    /// The Kalman filter's noise from the two keys.
+    pub fn kalman_noise(&self) -> crate::statespace::riccati::KalmanNoise {
+        crate::statespace::riccati::KalmanNoise {
+            process_variance_v2: self.kalman_input_noise_v.powi(2),
+            measurement_variance_counts2: self.kalman_quantization_counts.powi(2) / 12.0,
+        }
+    }
+
+    /// Checks every key: positive finite numbers, ζ in (0, 1), each design listed once.
+    ///
+    /// ```
+    /// use servolab::pipeline::config::RunConfig;
+    /// let e = RunConfig::from_toml_str("[statespace]\nbryson_position_counts = 0").unwrap_err();
+    /// assert!(e.to_string().contains("statespace.bryson_position_counts"), "{e}");
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        let positive = [
+            ("extra_pole_factor", Some(self.extra_pole_factor)),
+            ("integrator_pole_factor", Some(self.integrator_pole_factor)),
+            ("natural_frequency_rad_s", self.natural_frequency_rad_s),
+            ("bryson_position_counts", Some(self.bryson_position_counts)),
+            (
+                "bryson_velocity_counts_per_s",
+                self.bryson_velocity_counts_per_s,
+            ),
+            ("bryson_mode_counts", Some(self.bryson_mode_counts)),
+            ("bryson_command_v", self.bryson_command_v),
+            ("kalman_input_noise_v", Some(self.kalman_input_noise_v)),
+            (
+                "kalman_quantization_counts",
+                Some(self.kalman_quantization_counts),
+            ),
+        ];
+        for (key, value) in positive {
+            if let Some(v) = value
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(Error::OutOfRange {
+                    name: format!("statespace.{key}"),
+                    value: v,
+                    expected: "a finite number above 0 (or leave the key out for its default)"
+                        .into(),
+                });
+            }
+        }
+        for (key, value) in [
+            ("damping_ratio", self.damping_ratio),
+            ("mode_damping_ratio", Some(self.mode_damping_ratio)),
+        ] {
+            if let Some(z) = value
+                && !(z > 0.0 && z < 1.0)
+            {
+                return Err(Error::OutOfRange {
+                    name: format!("statespace.{key}"),
+                    value: z,
+                    expected: "0 < ζ < 1".into(),
+                });
+            }
+        }
+        let twice = self
+            .designs
+            .iter()
+            .enumerate()
+            .find(|(i, d)| self.designs[..*i].contains(d));
+        if let Some((_, d)) = twice {
+            return Err(Error::InvalidConfig {
+                key: "statespace.designs".into(),
+                reason: format!(
+                    "lists {} twice; name each design once (nbar, feedforward, integral, lqr), \
+                     or [] for no Part II designs",
+                    serde_json::to_string(d).unwrap_or_default()
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// The `[trajectory]` section: every key optional; `sample_time_s`, which earlier versions
 /// accepted, is refused with the reason (the reference is sampled on the loop's time base).
 fn trajectory_section<'de, D: serde::Deserializer<'de>>(
@@ -399,7 +556,7 @@ impl RunConfig {
                 "a finite number of counts above 0",
             );
         }
-        Ok(())
+        self.statespace.validate()
     }
 }
 
@@ -465,6 +622,22 @@ evaluate = "auto"             # "auto": on the rig that made the data (skipped f
                               # data); "always": also with your data, on a generic rig,
                               # labelled so; "never"
 travel_limit_counts = 1500.0  # the bumpers, ± counts from the start
+
+[statespace]                  # Part II: state-space designs on the chosen model
+designs = ["nbar", "feedforward", "integral", "lqr"]  # pole placement with N̄; with
+                              # trajectory and friction feed-forward; that with integral
+                              # action; LQR (Bryson's rule) with feed-forward
+# damping_ratio = 0.7         # ζ of the dominant pair; default: [design] damping_ratio
+# natural_frequency_rad_s = 10.0  # its ωn; default: Part I's target ωn
+mode_damping_ratio = 0.1      # the beam-mode pair keeps its frequency, ζ raised to this
+extra_pole_factor = 3.0       # no mode: the other poles at s = −3 ωn
+integrator_pole_factor = 1.0  # integral action's pole at s = −1 ωn
+bryson_position_counts = 50.0 # LQR, Bryson's rule: largest position error
+# bryson_velocity_counts_per_s = 1500.0  # largest velocity; default: the reference's peak
+bryson_mode_counts = 20.0     # largest beam-mode deflection (its rate: this × ωr)
+# bryson_command_v = 4.0      # largest command; default: [design] command_limit_v
+kalman_input_noise_v = 0.15   # Kalman filter: input disturbance through Γ, standard deviation
+kalman_quantization_counts = 1.0  # measurement noise: the encoder step (variance step²/12)
 "#;
 
 #[cfg(test)]
@@ -515,5 +688,38 @@ mod tests {
         assert!(RunConfig::from_toml_str("[design]\nforms = []").is_err());
         assert!(RunConfig::from_toml_str("[design]\nforms = [\"lag\"]").is_err());
         assert!(RunConfig::from_toml_str("[data]\nvary = 0.9").is_err());
+    }
+
+    /// Every `[statespace]` key is optional and checked: the error names the key and what it
+    /// must be.
+    #[test]
+    fn statespace_keys_are_optional_and_checked() {
+        let c = RunConfig::from_toml_str("[statespace]\ndesigns = [\"lqr\"]\n").unwrap();
+        assert_eq!(c.statespace.designs, [StateSpaceDesign::Lqr]);
+        assert_eq!(c.statespace.bryson_position_counts, 50.0);
+        let noise = StateSpaceConfig::default().kalman_noise();
+        assert_eq!(noise, crate::statespace::riccati::KalmanNoise::default());
+        for (text, needle) in [
+            ("mode_damping_ratio = 1.0", "statespace.mode_damping_ratio"),
+            ("damping_ratio = 0", "statespace.damping_ratio"),
+            ("extra_pole_factor = -3", "statespace.extra_pole_factor"),
+            (
+                "natural_frequency_rad_s = nan",
+                "statespace.natural_frequency_rad_s",
+            ),
+            ("bryson_command_v = inf", "statespace.bryson_command_v"),
+            (
+                "kalman_input_noise_v = 0",
+                "statespace.kalman_input_noise_v",
+            ),
+            ("designs = [\"lqr\", \"lqr\"]", "lists \"lqr\" twice"),
+            ("designs = [\"lag\"]", "nbar"),
+            ("poles = 3", "poles"),
+        ] {
+            let e = RunConfig::from_toml_str(&format!("[statespace]\n{text}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
     }
 }

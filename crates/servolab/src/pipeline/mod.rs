@@ -215,6 +215,11 @@ pub struct RunResult {
 /// whole: files of an earlier run in it that this run does not write are not kept.
 pub const DESIGNS_FOLDER: &str = "designs";
 
+/// The folder of the lab files (`controllers/<initials><type>.m`, Part I's and Part II's),
+/// which a run writes as a whole, as [`DESIGNS_FOLDER`]: a re-run with other initials or fewer
+/// designs leaves no file that is not this run's.
+pub const CONTROLLERS_FOLDER: &str = "controllers";
+
 /// An output file: its path relative to the output folder and its bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OutputFile {
@@ -253,7 +258,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
     let mut stage = stages::design_stage(config, &inputs, progress)?;
     progress.stage("state-space design");
     let friction_v = identification.friction.coulomb_v;
-    let mut part_two = state_space::design_for_run(config, &model_set[0], friction_v, &reference)?;
+    let mut part_two = state_space::design_for_run(config, &model_set[0], friction_v, &reference);
     let lab_rig = lab_rig_choice(config, &data_source);
     let lab_sample_time_s = match &lab_rig {
         Some(which) => {
@@ -428,7 +433,7 @@ impl RunResult {
             if d.submitted && stages::is_lab_form(d.kind) {
                 let name = MFile::file_name(&self.config.initials, d.kind)?;
                 files.push(OutputFile {
-                    relative_path: Path::new("controllers").join(name),
+                    relative_path: Path::new(CONTROLLERS_FOLDER).join(name),
                     bytes: MFile::new(d.predicted.controller, rms)
                         .to_text(t)
                         .into_bytes(),
@@ -459,7 +464,7 @@ impl RunResult {
             let text =
                 crate::statespace::mfile::to_text(&d.design, d.predicted.metrics.rms_error_counts);
             files.push(OutputFile {
-                relative_path: Path::new("controllers").join(&d.file_name),
+                relative_path: Path::new(CONTROLLERS_FOLDER).join(&d.file_name),
                 bytes: text.into_bytes(),
             });
         }
@@ -530,6 +535,7 @@ impl RunResult {
             lab_rig: self.lab_rig.clone(),
             designs: rows,
             failures: self.failures.clone(),
+            state_space_failures: self.state_space.failures.clone(),
         }
     }
 
@@ -570,6 +576,9 @@ pub struct Summary {
     pub designs: Vec<SummaryRow>,
     /// The designs that could not be made (a tuner that found nothing feasible), with why.
     pub failures: Vec<DesignFailure>,
+    /// The Part II designs that could not be made (all of them when the chosen model has no
+    /// state-space realization), with why.
+    pub state_space_failures: Vec<state_space::StateSpaceFailure>,
 }
 
 /// What a summary row is: one of Part I's forms, or a Part II state-space design (`"ss"`).
@@ -604,8 +613,7 @@ impl Serialize for DesignKind {
 pub struct SummaryRow {
     /// The form, or `ss` for a state-space design.
     pub kind: DesignKind,
-    /// Pole placement or tuning (Part II designs, placed or by LQR, are computed: `analytic`;
-    /// their `structure` says how).
+    /// Pole placement, tuning, or (Part II) LQR: `pole_placement`, `tuned`, `lqr`.
     pub method: DesignMethod,
     /// Whether it is in `<initials><type>.m`.
     pub submitted: bool,

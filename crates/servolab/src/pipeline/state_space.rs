@@ -7,53 +7,63 @@
 //! model keeps its canonical states (and gets no LQR design: Bryson's maxima need states with
 //! units).
 //!
-//! **Designs** ([`design_specs`]), all with the current estimator whose gain is the
-//! steady-state Kalman filter's M (the default noise of [`KalmanNoise`]: 0.15 V of input
-//! disturbance, the ±½-count encoder quantization), fed the applied command:
-//! 1. *pole placement, N̄*: the dominant pair at Part I's ζ/ωn target, the beam-mode pair at its
-//!    identified frequency with its damping raised to [`MODE_DAMPING`], any other state's pole
-//!    at s = −3ωn; the reference enters as N̄ r, the state-space counterpart of Part I's loop;
-//! 2. *pole placement, trajectory feed-forward*: the same poles, u = u_ff − K(x̂ − x_r), plus
-//!    friction feed-forward F·sign(ṙ) at the identified Coulomb level (when the model has one);
-//! 3. *integral action*: as 2 with the integrator of y − r (its pole at s = −ωn), conditional
-//!    integration as anti-windup;
-//! 4. *LQR*: `dlqr` with Bryson's weights from [`BRYSON_POSITION_COUNTS`], the reference's peak
-//!    velocity, [`BRYSON_MODE_COUNTS`] of mode deflection (and that times ωr of rate) and the
-//!    command limit, with trajectory and friction feed-forward.
+//! **Designs** ([`design_specs`]; which of them, and every constant below, are keys of the
+//! configuration's `[statespace]` table, [`StateSpaceConfig`], whose defaults are given here in
+//! braces), all with the current estimator whose gain is the steady-state Kalman filter's M
+//! (input disturbance through Γ of standard deviation {0.15 V}, measurement noise of the
+//! {1-count} encoder quantization, variance step²/12), fed the applied command:
+//! 1. *pole placement, N̄* (`nbar`): the dominant pair at Part I's ζ/ωn target, the beam-mode
+//!    pair at its identified frequency with its damping raised to {[`MODE_DAMPING`]}, any other
+//!    state's pole at s = −{3}ωn; the reference enters as N̄ r, the state-space counterpart of
+//!    Part I's loop;
+//! 2. *pole placement, trajectory feed-forward* (`feedforward`): the same poles,
+//!    u = u_ff − K(x̂ − x_r), plus friction feed-forward F·sign(ṙ) at the identified Coulomb
+//!    level (when the model has one);
+//! 3. *integral action* (`integral`): as 2 with the integrator of y − r (its pole at
+//!    s = −{1}ωn), conditional integration as anti-windup;
+//! 4. *LQR* (`lqr`): `dlqr` with Bryson's weights from {[`BRYSON_POSITION_COUNTS`]}, {the
+//!    reference's peak velocity}, {[`BRYSON_MODE_COUNTS`]} of mode deflection (and that times ωr
+//!    of rate) and {the command limit}, with trajectory and friction feed-forward.
+//!
+//! A chosen model that cannot be realized, or a design that cannot be made or run, is a
+//! finding of the run, not its end: [`StateSpaceStage::failures`] says why, beside Part I's
+//! results.
 //!
 //! **Evaluation.** Each design runs on the design model over the reference (the predicted
 //! figures and the estimator's state error from a start x̂(0) off by
 //! [`ESTIMATOR_START_ERROR_COUNTS`] in position), on the rig (the measured figures and the
 //! output estimate error y − Hx̂), and on the [`ENSEMBLE_VARIATION`] ensemble of rigs varied
 //! with seeds 1–[`ENSEMBLE_SEEDS`]. The best design ([`StateSpaceStage::best`]) is the lowest
-//! rig RMS among those within the limit on the rig that clip at most
+//! lab RMS (on the rig) among those within the limit on the rig that clip at most
 //! [`ENSEMBLE_SATURATION_LIMIT`] of the samples on every rig of the ensemble.
-
-use std::cell::RefCell;
 
 use serde::Serialize;
 
+use super::config::{StateSpaceConfig, StateSpaceDesign};
 use crate::design::targets::PoleTarget;
 use crate::design::verdict::hold_error_counts;
-use crate::error::{Error, Result};
-use crate::lab::evaluate::{EvaluationOptions, TravelCheck, evaluate_controller_on_rig};
-use crate::lab::rig::RigParameters;
+use crate::error::Result;
+use crate::export::controller_files::DesignMethod;
 use crate::lti::{Discrete, TransferFunction};
-use crate::simulate::{LoopController, LoopMetrics, LoopSamples};
 use crate::statespace::analysis::{
     RankReport, controllability_matrix, observability_matrix, rank_report,
 };
-use crate::statespace::controller::{ControllerState, StateSpaceController};
+use crate::statespace::controller::StateSpaceController;
 use crate::statespace::design::{
     AntiWindup, Design, DesignSpec, EstimatorSpec, FeedbackSpec, Feedforward, design,
 };
 use crate::statespace::estimator::{EstimatorKind, EstimatorSource, GainForm};
 use crate::statespace::place::{PlacementMethod, PoleSpec};
 use crate::statespace::realize::{observer_canonical, position_velocity_mode};
-use crate::statespace::riccati::{KalmanNoise, bryson_weights};
+use crate::statespace::riccati::bryson_weights;
 use crate::statespace::simulate::{SimulationOptions, SimulationRun, simulate};
 use crate::statespace::{ComplexValue, StateSpace, eigenvalues, matrix_rows, mfile};
 use crate::trajectory::Trajectory;
+
+mod lab;
+pub use lab::{
+    Ensemble, StateSpaceLab, evaluate_state_space_on_rig, evaluation_options, state_space_lab_stage,
+};
 
 /// Damping ratio the designs give the beam mode (the identified one is about 0.03): enough that
 /// the loop stays stable on rigs whose mode is ±20 % off, little enough not to need a large gain.
@@ -62,6 +72,14 @@ pub const MODE_DAMPING: f64 = 0.1;
 pub const BRYSON_POSITION_COUNTS: f64 = 50.0;
 /// Bryson's largest acceptable beam-mode deflection, counts.
 pub const BRYSON_MODE_COUNTS: f64 = 20.0;
+/// A model without a mode: the poles beyond the dominant pair at s = −this × ωn.
+pub const EXTRA_POLE_FACTOR: f64 = 3.0;
+/// Integral action's pole at s = −this × ωn.
+pub const INTEGRATOR_POLE_FACTOR: f64 = 1.0;
+/// The Kalman filter's input disturbance, standard deviation, volts (about the brush friction).
+pub const KALMAN_INPUT_NOISE_V: f64 = 0.15;
+/// The Kalman filter's measurement noise: the encoder's quantization step, counts.
+pub const KALMAN_QUANTIZATION_COUNTS: f64 = 1.0;
 /// Position error of the estimator's start in the estimator-error run, counts.
 pub const ESTIMATOR_START_ERROR_COUNTS: f64 = 20.0;
 /// The ensemble's variation, a fraction (the rig's `vary`).
@@ -134,6 +152,10 @@ pub enum GainChoice {
 /// The structure of a Part II design, as `summary.json` states it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StateSpaceStructure {
+    /// The design's name, as the report's tables give it ([`NBAR`], …, [`LQR`]).
+    pub name: String,
+    /// Its lab file, in `controllers/`.
+    pub file: String,
     /// The gain's source.
     pub gain: GainChoice,
     /// The estimator.
@@ -153,32 +175,19 @@ pub struct StateSpaceStructure {
 }
 
 impl StateSpaceStructure {
-    /// How the gain was found, as the tables name it: `pole placement` or `LQR`.
-    pub fn method_name(&self) -> &'static str {
+    /// How the gain was found: pole placement or LQR (the `method` of its `summary.json` row).
+    pub fn method(&self) -> DesignMethod {
         match self.gain {
-            GainChoice::PolePlacement { .. } => "pole placement",
-            GainChoice::Lqr { .. } => "LQR",
+            GainChoice::PolePlacement { .. } => DesignMethod::PolePlacement,
+            GainChoice::Lqr { .. } => DesignMethod::Lqr,
         }
     }
-}
-
-/// A Part II design's run on the rig.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct StateSpaceLab {
-    /// RMS error, peak command, saturation, chatter.
-    pub metrics: LoopMetrics,
-    /// The bumper check.
-    pub travel: TravelCheck,
-    /// Per-sample t, r, y, e, v, u.
-    pub samples: LoopSamples,
-    /// y(k) − H x̂(k) per sample: what the estimate misses of the measurement, counts.
-    pub output_estimate_error_counts: Vec<f64>,
 }
 
 /// One Part II design and its figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StateSpaceOutcome {
-    /// A short name (`placed, N̄`, `LQR`, …).
+    /// A short name ([`NBAR`], [`FEEDFORWARD`], [`INTEGRAL`], [`LQR`]).
     pub name: String,
     /// Its lab file, `<initials>ss….m`.
     pub file_name: String,
@@ -211,44 +220,29 @@ pub struct StateSpaceOutcome {
     pub design: Design,
 }
 
-/// A design on the ensemble of varied rigs.
+/// A Part II design that could not be made (or all of them, when the model cannot be
+/// realized), with why.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Ensemble {
-    /// The variation, a fraction.
-    pub variation_fraction: f64,
-    /// The seeds, 1 … N.
-    pub seeds: Vec<u64>,
-    /// RMS error per seed, counts.
-    pub rms_error_counts: Vec<f64>,
-    /// Saturated fraction per seed.
-    pub saturated_fraction: Vec<f64>,
-    /// The median RMS, counts.
-    pub median_rms_error_counts: f64,
-}
-
-impl Ensemble {
-    /// Whether no rig of the ensemble clips more than [`ENSEMBLE_SATURATION_LIMIT`] of the
-    /// samples.
-    pub fn robust(&self) -> bool {
-        self.saturated_fraction
-            .iter()
-            .all(|&s| s <= ENSEMBLE_SATURATION_LIMIT)
-    }
+pub struct StateSpaceFailure {
+    /// The design's name, or `Part II` for all of them.
+    pub design: String,
+    /// Why, and what to try.
+    pub reason: String,
 }
 
 /// Everything Part II computed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StateSpaceStage {
-    /// The design model.
-    pub realization: Realization,
-    /// The designs, in the order of the module doc.
+    /// The design model (`None`: it could not be realized; [`Self::failures`] says why).
+    pub realization: Option<Realization>,
+    /// The designs, in the order of the configuration.
     pub designs: Vec<StateSpaceOutcome>,
-    /// Designs that could not be made: name and reason.
-    pub failures: Vec<(String, String)>,
+    /// Designs that could not be made.
+    pub failures: Vec<StateSpaceFailure>,
 }
 
 impl StateSpaceStage {
-    /// The best design: the lowest rig RMS (predicted RMS without a rig) among those whose
+    /// The best design: the lowest lab RMS (predicted RMS without a rig) among those whose
     /// command stays within the limit and that are [robust](Ensemble::robust) on the varied
     /// rigs, else among those within the limit, else among all.
     pub fn best(&self) -> Option<usize> {
@@ -292,25 +286,33 @@ pub struct StateSpaceInputs<'a> {
     pub friction_v: Option<f64>,
     /// The command limit, volts.
     pub command_limit_v: f64,
+    /// The `[statespace]` choices.
+    pub config: &'a StateSpaceConfig,
 }
 
 /// [`state_space_stage`] for `servolab run`: the chosen model, the run's reference, target,
-/// limit and initials, and the identified friction.
-///
-/// # Errors
-/// As [`state_space_stage`].
+/// limit, initials and `[statespace]` table, and the identified friction. The dominant pair is
+/// Part I's target unless `[statespace]` sets its ζ or ωn.
 pub fn design_for_run(
     config: &super::RunConfig,
     model: &super::NamedModel,
     friction_v: Option<f64>,
     reference: &super::stages::ReferenceStage,
-) -> Result<StateSpaceStage> {
+) -> StateSpaceStage {
+    let ss = &config.statespace;
+    let target = PoleTarget {
+        damping_ratio: ss.damping_ratio.unwrap_or(reference.target.damping_ratio),
+        natural_frequency_rad_s: ss
+            .natural_frequency_rad_s
+            .unwrap_or(reference.target.natural_frequency_rad_s),
+    };
     let inputs = StateSpaceInputs {
         model: (&model.label, &model.plant),
         reference: &reference.trajectory,
-        target: reference.target,
+        target,
         friction_v: friction_v.filter(|v| v.is_finite() && *v > 0.0),
         command_limit_v: config.design.command_limit_v,
+        config: ss,
     };
     state_space_stage(&inputs, &config.initials)
 }
@@ -328,7 +330,7 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
     let p = &d.predicted.metrics;
     super::SummaryRow {
         kind: super::DesignKind::StateSpace,
-        method: crate::export::controller_files::DesignMethod::PolePlacement,
+        method: d.structure.method(),
         submitted: true,
         parameters,
         predicted_rms_error_counts: Some(p.rms_error_counts),
@@ -356,26 +358,45 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
     }
 }
 
-/// Realizes the model, designs every Part II controller and runs each on the model.
-///
-/// # Errors
-/// A model that cannot be realized (not strictly proper); a failed simulation. A design that
-/// cannot be made is recorded in [`StateSpaceStage::failures`].
-pub fn state_space_stage(inputs: &StateSpaceInputs<'_>, initials: &str) -> Result<StateSpaceStage> {
-    let realization = realize(inputs.model.0, inputs.model.1)?;
+/// Realizes the model, designs every Part II controller and runs each on the model. A model
+/// that cannot be realized (not strictly proper, say), and a design that cannot be made or run,
+/// are recorded in [`StateSpaceStage::failures`].
+pub fn state_space_stage(inputs: &StateSpaceInputs<'_>, initials: &str) -> StateSpaceStage {
+    let realization = match realize(inputs.model.0, inputs.model.1) {
+        Ok(r) => r,
+        Err(e) => {
+            return StateSpaceStage {
+                realization: None,
+                designs: Vec::new(),
+                failures: vec![StateSpaceFailure {
+                    design: "Part II".into(),
+                    reason: format!(
+                        "the chosen model {} has no state-space realization: {e}. Choose \
+                         another model ([identify] choose) for Part II; Part I's results stand",
+                        inputs.model.0
+                    ),
+                }],
+            };
+        }
+    };
     let mut designs = Vec::new();
     let mut failures = Vec::new();
     for (name, spec, gain) in design_specs(&realization, inputs) {
-        match design(&realization.system, &spec) {
-            Ok(d) => designs.push(outcome(name, d, gain, inputs, initials)?),
-            Err(e) => failures.push((name, e.to_string())),
+        let made = design(&realization.system, &spec)
+            .and_then(|d| outcome(name.clone(), d, gain, inputs, initials));
+        match made {
+            Ok(d) => designs.push(d),
+            Err(e) => failures.push(StateSpaceFailure {
+                design: name,
+                reason: e.to_string(),
+            }),
         }
     }
-    Ok(StateSpaceStage {
-        realization,
+    StateSpaceStage {
+        realization: Some(realization),
         designs,
         failures,
-    })
+    }
 }
 
 /// The chosen model in physical coordinates where it has them (module doc).
@@ -415,11 +436,9 @@ pub fn realize(label: &str, model: &TransferFunction<Discrete>) -> Result<Realiz
     })
 }
 
-/// The designs of the module doc: name, specification and how the gain is chosen.
-pub fn design_specs(
-    realization: &Realization,
-    inputs: &StateSpaceInputs<'_>,
-) -> Vec<(String, DesignSpec, GainChoice)> {
+/// The poles of the placed designs (module doc): the dominant pair, then the beam mode's pair
+/// or the extra poles.
+fn placed_poles(realization: &Realization, inputs: &StateSpaceInputs<'_>) -> Vec<PoleSpec> {
     let wn = inputs.target.natural_frequency_rad_s;
     let mut poles = vec![PoleSpec::DampingFrequency {
         zeta: inputs.target.damping_ratio,
@@ -427,20 +446,31 @@ pub fn design_specs(
     }];
     if let Some((mode_rad_s, zeta)) = realization.mode {
         poles.push(PoleSpec::DampingFrequency {
-            zeta: zeta.max(MODE_DAMPING),
+            zeta: zeta.max(inputs.config.mode_damping_ratio),
             wn_rad_s: mode_rad_s,
         });
     } else {
         let n = realization.system.order();
         poles.extend((2..n).map(|_| PoleSpec::SPlane {
-            re: -3.0 * wn,
+            re: -inputs.config.extra_pole_factor * wn,
             im: 0.0,
         }));
     }
+    poles
+}
+
+/// The designs of the module doc that `[statespace] designs` lists, in its order: name,
+/// specification and how the gain is chosen.
+pub fn design_specs(
+    realization: &Realization,
+    inputs: &StateSpaceInputs<'_>,
+) -> Vec<(String, DesignSpec, GainChoice)> {
+    let wn = inputs.target.natural_frequency_rad_s;
+    let poles = placed_poles(realization, inputs);
     let estimator = EstimatorSpec {
         kind: EstimatorKind::Current,
         source: EstimatorSource::Kalman {
-            noise: KalmanNoise::default(),
+            noise: inputs.config.kalman_noise(),
         },
     };
     let base = DesignSpec {
@@ -457,30 +487,43 @@ pub fn design_specs(
         ..base.clone()
     };
     let mut with_integrator = poles.clone();
-    with_integrator.push(PoleSpec::SPlane { re: -wn, im: 0.0 });
+    with_integrator.push(PoleSpec::SPlane {
+        re: -inputs.config.integrator_pole_factor * wn,
+        im: 0.0,
+    });
     let placed = |p: &[PoleSpec]| GainChoice::PolePlacement { poles: p.to_vec() };
-    let mut specs = vec![
-        ("placed, N̄".to_string(), base, placed(&poles)),
-        (
-            "placed, feed-forward".into(),
-            tracking.clone(),
-            placed(&poles),
-        ),
-        (
-            "placed, integral".into(),
+    let spec_of = |which: StateSpaceDesign| match which {
+        StateSpaceDesign::Nbar => Some((NBAR.to_string(), base.clone(), placed(&poles))),
+        StateSpaceDesign::Feedforward => {
+            Some((FEEDFORWARD.into(), tracking.clone(), placed(&poles)))
+        }
+        StateSpaceDesign::Integral => Some((
+            INTEGRAL.into(),
             DesignSpec {
                 feedback: FeedbackSpec::Poles(with_integrator.clone()),
                 integral: Some(AntiWindup::ConditionalIntegration),
                 ..tracking.clone()
             },
             placed(&with_integrator),
-        ),
-    ];
-    if let Some(lqr) = lqr_spec(realization, inputs, &tracking) {
-        specs.push(lqr);
-    }
-    specs
+        )),
+        StateSpaceDesign::Lqr => lqr_spec(realization, inputs, &tracking),
+    };
+    inputs
+        .config
+        .designs
+        .iter()
+        .filter_map(|&which| spec_of(which))
+        .collect()
 }
+
+/// The name of the pole-placement design with N̄ in tables and `summary.json`.
+pub const NBAR: &str = "pole placement, N̄";
+/// The name of the pole-placement design with trajectory feed-forward.
+pub const FEEDFORWARD: &str = "pole placement, feed-forward";
+/// The name of the pole-placement design with integral action.
+pub const INTEGRAL: &str = "pole placement, integral";
+/// The name of the LQR design.
+pub const LQR: &str = "LQR";
 
 /// The LQR design by Bryson's rule, for physical coordinates only.
 fn lqr_spec(
@@ -488,18 +531,22 @@ fn lqr_spec(
     inputs: &StateSpaceInputs<'_>,
     tracking: &DesignSpec,
 ) -> Option<(String, DesignSpec, GainChoice)> {
-    let velocity = inputs.reference.peak_velocity_counts_per_s();
+    let c = inputs.config;
+    let velocity = c
+        .bryson_velocity_counts_per_s
+        .unwrap_or_else(|| inputs.reference.peak_velocity_counts_per_s());
     let state_max = match (realization.coordinates, realization.mode) {
-        (Coordinates::PositionVelocity, _) => vec![BRYSON_POSITION_COUNTS, velocity],
+        (Coordinates::PositionVelocity, _) => vec![c.bryson_position_counts, velocity],
         (Coordinates::PositionVelocityMode, Some((mode_rad_s, _))) => vec![
-            BRYSON_POSITION_COUNTS,
+            c.bryson_position_counts,
             velocity,
-            BRYSON_MODE_COUNTS,
-            BRYSON_MODE_COUNTS * mode_rad_s,
+            c.bryson_mode_counts,
+            c.bryson_mode_counts * mode_rad_s,
         ],
         _ => return None,
     };
-    let (q, r) = bryson_weights(&state_max, inputs.command_limit_v).ok()?;
+    let command_max_v = c.bryson_command_v.unwrap_or(inputs.command_limit_v);
+    let (q, r) = bryson_weights(&state_max, command_max_v).ok()?;
     let spec = DesignSpec {
         feedback: FeedbackSpec::Lqr {
             state_weights: q.diagonal().iter().copied().collect(),
@@ -509,20 +556,29 @@ fn lqr_spec(
     };
     let choice = GainChoice::Lqr {
         state_max,
-        command_max_v: inputs.command_limit_v,
+        command_max_v,
     };
-    Some(("LQR".into(), spec, choice))
+    Some((LQR.into(), spec, choice))
 }
 
-fn structure_of(d: &Design, gain: GainChoice) -> StateSpaceStructure {
+fn structure_of(
+    (name, file): (&str, &str),
+    d: &Design,
+    gain: GainChoice,
+    config: &StateSpaceConfig,
+) -> StateSpaceStructure {
     StateSpaceStructure {
+        name: name.into(),
+        file: file.into(),
         gain,
         estimator: d.estimator.as_ref().map_or(EstimatorKind::None, |e| e.kind),
         estimator_gain_form: d.estimator.as_ref().map(|e| e.form),
         estimator_source: match d.estimator.as_ref().map(|e| e.kalman.is_some()) {
-            Some(true) => "steady-state Kalman filter (0.15 V input disturbance, 1/12 count² \
-                           measurement noise)"
-                .into(),
+            Some(true) => format!(
+                "steady-state Kalman filter (input disturbance of {} V standard deviation \
+                 through Γ, measurement noise of the {}-count encoder step: variance step²/12)",
+                config.kalman_input_noise_v, config.kalman_quantization_counts
+            ),
             Some(false) => "placed estimator poles".into(),
             None => "no estimator".into(),
         },
@@ -554,10 +610,11 @@ fn outcome(
         .estimator_error
         .unwrap_or_default();
     let estimator = d.estimator.as_ref();
+    let file_name = mfile::file_name(initials, &d)?;
     Ok(StateSpaceOutcome {
+        structure: structure_of((&name, &file_name), &d, gain, inputs.config),
         name,
-        file_name: mfile::file_name(initials, &d)?,
-        structure: structure_of(&d, gain),
+        file_name,
         gain: d.gain.iter().copied().collect(),
         integral_gain: d.integral.map(|(ki, _)| ki),
         nbar: d.nbar,
@@ -571,142 +628,4 @@ fn outcome(
         ensemble: None,
         design: d,
     })
-}
-
-/// A state-space controller that records its estimate's output H x̂(k) at every sample.
-struct Recording<'a> {
-    controller: &'a StateSpaceController,
-    output_estimates: RefCell<Vec<f64>>,
-}
-
-impl LoopController<f64> for Recording<'_> {
-    type State = ControllerState;
-    fn start(&self) -> ControllerState {
-        self.output_estimates.borrow_mut().clear();
-        self.controller.start()
-    }
-    fn command(&self, s: &mut ControllerState, k: usize, r: f64, y: f64, applied: f64) -> f64 {
-        let v = self.controller.command(s, k, r, y, applied);
-        let h = &self.controller.design().plant.h;
-        self.output_estimates.borrow_mut().push(h.dot(&s.estimate));
-        v
-    }
-}
-
-/// Runs a state-space design on `rig` over `reference` (the design must have an estimator: the
-/// rig's state is not the controller's to read).
-///
-/// # Errors
-/// A design without an estimator; a design at another sample time than the rig's; a failed rig
-/// run.
-pub fn evaluate_state_space_on_rig(
-    rig: &RigParameters,
-    design: &Design,
-    reference: &Trajectory,
-    options: &EvaluationOptions,
-) -> Result<StateSpaceLab> {
-    if design.estimator.is_none() {
-        return Err(Error::StateSpaceDesign {
-            reason: "a design without an estimator needs the plant's state, which a rig does not \
-                     give; add an estimator"
-                .into(),
-        });
-    }
-    let controller = StateSpaceController::new(design, reference)?;
-    let recording = Recording {
-        controller: &controller,
-        output_estimates: RefCell::new(Vec::new()),
-    };
-    let time_base = Discrete::new(design.plant.sample_time_s)?;
-    let (metrics, travel, samples) = evaluate_controller_on_rig(
-        rig,
-        &recording,
-        time_base,
-        &reference.position_counts,
-        options,
-    )?;
-    let estimates = recording.output_estimates.into_inner();
-    let output_estimate_error_counts = samples
-        .output_counts
-        .iter()
-        .zip(&estimates)
-        .map(|(y, yhat)| y - yhat)
-        .collect();
-    Ok(StateSpaceLab {
-        metrics,
-        travel,
-        samples,
-        output_estimate_error_counts,
-    })
-}
-
-/// The rig evaluation's options from the configuration (as Part I's lab stage).
-pub fn evaluation_options(config: &super::RunConfig) -> EvaluationOptions {
-    EvaluationOptions {
-        command_limit_v: config.design.command_limit_v,
-        travel_limit_counts: config.lab.travel_limit_counts,
-    }
-}
-
-/// Every design on `rig` and on the rigs varied from it (the ensemble).
-///
-/// # Errors
-/// A failed rig run; a rig that cannot be varied.
-pub fn state_space_lab_stage(
-    stage: &mut StateSpaceStage,
-    rig: &RigParameters,
-    reference: &Trajectory,
-    options: &EvaluationOptions,
-) -> Result<()> {
-    let seeds: Vec<u64> = (1..=ENSEMBLE_SEEDS).collect();
-    let varied: Vec<RigParameters> = seeds
-        .iter()
-        .map(|&seed| rig.vary(ENSEMBLE_VARIATION, seed))
-        .collect::<Result<_>>()?;
-    for d in &mut stage.designs {
-        d.lab = Some(evaluate_state_space_on_rig(
-            rig, &d.design, reference, options,
-        )?);
-        let mut rms = Vec::with_capacity(seeds.len());
-        let mut saturated = Vec::with_capacity(seeds.len());
-        for v in &varied {
-            let run = evaluate_state_space_on_rig(v, &d.design, reference, options)?;
-            rms.push(run.metrics.rms_error_counts);
-            saturated.push(run.metrics.saturated_fraction);
-        }
-        d.ensemble = Some(Ensemble {
-            variation_fraction: ENSEMBLE_VARIATION,
-            median_rms_error_counts: median(&rms),
-            seeds: seeds.clone(),
-            rms_error_counts: rms,
-            saturated_fraction: saturated,
-        });
-    }
-    Ok(())
-}
-
-/// The median of a non-empty list (the mean of the middle two for an even count).
-fn median(values: &[f64]) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn median_of_odd_and_even_lists() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
-    }
 }
