@@ -8,7 +8,9 @@
 //! it. Log axes span whole decades and label only the decades; linear tick labels are written
 //! with [`crate::format`] (a power of ten common to an axis moves into its label). Text is at
 //! least 11 px; the legend goes to the corner with the least data under it, on a translucent
-//! background; notes are moved aside until they do not overlap. [`thinned`] leaves out the
+//! background, and where every corner has data the vertical axis widens to make it room (a
+//! fixed range and a square panel excepted); a vertical guide's label goes to the left of its
+//! line where on the right it would cross another; notes are moved aside until they do not overlap. [`thinned`] leaves out the
 //! points that do not show (a line is moved by less than [`TOLERANCE_PX`], or they lie outside
 //! the axes), and [`Plot::csv_rows`] gives the data of a panel as a table.
 //!
@@ -21,6 +23,7 @@
 //! ```
 
 mod clip;
+mod legend;
 mod render;
 pub mod svg;
 mod thin;

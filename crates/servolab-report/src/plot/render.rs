@@ -50,6 +50,61 @@ pub fn render_svg(plot: &Plot) -> Result<String> {
     Ok(super::svg::compact(&svg))
 }
 
+/// The vertical range with room for the legend where every place for it has data under it
+/// ([`super::legend`]); unchanged for a fixed range, a square panel or no legend.
+fn with_legend_room(plot: &Plot, x: (f64, f64), y: (f64, f64)) -> Result<(f64, f64)> {
+    if !plot.legend
+        || plot.y.range.is_some()
+        || plot.equal_aspect
+        || plot.series.iter().all(|s| s.label.is_empty())
+    {
+        return Ok(y);
+    }
+    // The layout alone, on a scratch canvas: where the legend would go and what is under it.
+    let mut scratch = String::new();
+    let root = SVGBackend::with_string(&mut scratch, plot.size).into_drawing_area();
+    let room = match (plot.x.scale, plot.y.scale) {
+        (Scale::Linear, Scale::Linear) => probe(&root, plot, linear(x), linear(y)),
+        (Scale::Log, Scale::Linear) => probe(&root, plot, log(x), linear(y)),
+        (Scale::Linear, Scale::Log) => probe(&root, plot, linear(x), log(y)),
+        (Scale::Log, Scale::Log) => probe(&root, plot, log(x), log(y)),
+    }?;
+    Ok(room.map_or(y, |room| super::legend::widened(y, plot.y.scale, room)))
+}
+
+fn probe<X, Y>(
+    root: &DrawingArea<SVGBackend<'_>, Shift>,
+    plot: &Plot,
+    x: X,
+    y: Y,
+) -> Result<Option<super::legend::Room>>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let chart = chart_builder(root, plot)
+        .build_cartesian_2d(x, y)
+        .map_err(draw_error)?;
+    Ok(super::legend::legend_intrusion(plot, floors(plot), &chart))
+}
+
+/// The chart's layout: margins, label areas and the title.
+fn chart_builder<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    plot: &Plot,
+) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .margin(10)
+        .margin_right(18)
+        .x_label_area_size(44)
+        .y_label_area_size(62);
+    if !plot.title.is_empty() {
+        builder.caption(&plot.title, ("sans-serif", TITLE));
+    }
+    builder
+}
+
 fn linear((a, b): (f64, f64)) -> RangedCoordf64 {
     (a..b).into()
 }
@@ -112,8 +167,13 @@ pub(super) fn drawable_points(plot: &Plot, floors: (f64, f64), s: &Series) -> Ve
 }
 
 /// The axis ranges: fixed, or the data's extent with a 5 % margin on linear axes and whole
-/// decades on log axes.
+/// decades on log axes, the vertical one widened where the legend needs room.
 pub(super) fn ranges(plot: &Plot) -> Result<((f64, f64), (f64, f64))> {
+    let (x, y) = data_ranges(plot)?;
+    Ok((x, with_legend_room(plot, x, y)?))
+}
+
+fn data_ranges(plot: &Plot) -> Result<((f64, f64), (f64, f64))> {
     let fl = floors(plot);
     let points = || {
         plot.series
@@ -265,16 +325,9 @@ where
     let (xr, yr) = (x.range(), y.range());
     let x_ticks = Ticks::of(&plot.x, (xr.start, xr.end), plot.size.0, 80);
     let y_ticks = Ticks::of(&plot.y, (yr.start, yr.end), plot.size.1, 45);
-    let mut builder = ChartBuilder::on(root);
-    builder
-        .margin(10)
-        .margin_right(18)
-        .x_label_area_size(44)
-        .y_label_area_size(62);
-    if !plot.title.is_empty() {
-        builder.caption(&plot.title, ("sans-serif", TITLE));
-    }
-    let mut chart = builder.build_cartesian_2d(x, y).map_err(draw_error)?;
+    let mut chart = chart_builder(root, plot)
+        .build_cartesian_2d(x, y)
+        .map_err(draw_error)?;
     let x_format = |v: &f64| x_ticks.label(*v);
     let y_format = |v: &f64| y_ticks.label(*v);
     let (x_name, y_name) = (
@@ -308,7 +361,7 @@ where
     draw_guides(&mut chart, plot)?;
     draw_notes(&mut chart, plot, fl)?;
     if plot.legend && plot.series.iter().any(|s| !s.label.is_empty()) {
-        let corner = legend_corner(plot, fl, &chart);
+        let corner = super::legend::legend_corner(plot, fl, &chart);
         chart
             .configure_series_labels()
             .position(corner)
@@ -321,119 +374,8 @@ where
     Ok(())
 }
 
-type Chart<'a, 'b, X, Y> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>;
-
-/// The corner whose legend-sized box covers the fewest data points (ties: the first listed).
-fn legend_corner<X, Y>(
-    plot: &Plot,
-    fl: (f64, f64),
-    chart: &Chart<'_, '_, X, Y>,
-) -> SeriesLabelPosition
-where
-    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
-{
-    let labels: Vec<&str> = plot
-        .series
-        .iter()
-        .filter(|s| !s.label.is_empty())
-        .map(|s| s.label.as_str())
-        .collect();
-    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
-    let (w, h) = (
-        40 + (6.5 * longest as f64) as i32,
-        20 * labels.len() as i32 + 10,
-    );
-    let area = chart.plotting_area();
-    let ((x0, y0), (x1, y1)) = {
-        let r = area.get_pixel_range();
-        ((r.0.start, r.1.start), (r.0.end, r.1.end))
-    };
-    let xm = (x0 + x1 - w) / 2;
-    let candidates = [
-        (SeriesLabelPosition::UpperRight, (x1 - w, y0)),
-        (SeriesLabelPosition::UpperLeft, (x0, y0)),
-        (SeriesLabelPosition::LowerRight, (x1 - w, y1 - h)),
-        (SeriesLabelPosition::LowerLeft, (x0, y1 - h)),
-        (SeriesLabelPosition::UpperMiddle, (xm, y0)),
-        (SeriesLabelPosition::LowerMiddle, (xm, y1 - h)),
-    ];
-    let pixels = obstacles(plot, fl, chart);
-    let covered = |(cx, cy): (i32, i32)| {
-        pixels
-            .iter()
-            .filter(|&&(px, py)| px >= cx && px <= cx + w && py >= cy && py <= cy + h)
-            .count()
-    };
-    candidates
-        .into_iter()
-        .min_by_key(|&(_, at)| covered(at))
-        .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
-}
-
-/// The pixels a legend should not cover: the data (lines every 6 px along them), the guide
-/// lines and the guides' labels.
-fn obstacles<X, Y>(plot: &Plot, fl: (f64, f64), chart: &Chart<'_, '_, X, Y>) -> Vec<(i32, i32)>
-where
-    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
-{
-    let (xr, yr) = (chart.x_range(), chart.y_range());
-    let (xr, yr) = (&xr, &yr);
-    // Guide lines and their labels count as data: ten points along each line.
-    let guides = plot.guides.iter().flat_map(|g| {
-        (0..=10).map(move |i| {
-            let f = f64::from(i) / 10.0;
-            let along = |r: &std::ops::Range<f64>, scale: Scale| match scale {
-                Scale::Log => r.start * (r.end / r.start).powf(f),
-                Scale::Linear => r.start + f * (r.end - r.start),
-            };
-            match g.orientation {
-                Orientation::Horizontal => (along(xr, plot.x.scale), g.value),
-                Orientation::Vertical => (g.value, along(yr, plot.y.scale)),
-            }
-        })
-    });
-    let mut pixels: Vec<(i32, i32)> = guides
-        .filter(|&(x, y)| drawable(plot, fl, x, y))
-        .map(|p| chart.backend_coord(&p))
-        .collect();
-    for s in &plot.series {
-        let drawn: Vec<(i32, i32)> = drawable_points(plot, fl, s)
-            .into_iter()
-            .map(|p| chart.backend_coord(&p))
-            .collect();
-        pixels.extend(drawn.first());
-        for pair in drawn.windows(2) {
-            // A line counts along its length (a thinned line keeps only its corners).
-            let [(x0, y0), (x1, y1)] =
-                [pair[0], pair[1]].map(|(x, y)| (f64::from(x), f64::from(y)));
-            let steps = match s.style {
-                Style::Points(_) => 1,
-                _ => ((x1 - x0).abs().max((y1 - y0).abs()) / 6.0).clamp(1.0, 200.0) as i32,
-            };
-            pixels.extend((1..=steps).map(|k| {
-                let f = f64::from(k) / f64::from(steps);
-                ((x0 + f * (x1 - x0)) as i32, (y0 + f * (y1 - y0)) as i32)
-            }));
-        }
-    }
-    // So do the guides' labels (placed as in `draw_guides`), a point every 6 px along each.
-    let mut verticals = 0;
-    for g in &plot.guides {
-        let (at, (dx, dy)) = match g.orientation {
-            Orientation::Horizontal => ((xr.start, g.value), (4, -10)),
-            Orientation::Vertical => {
-                verticals += 1;
-                ((g.value, yr.end), (4, 10 + 16 * (verticals - 1)))
-            }
-        };
-        let (px, py) = chart.backend_coord(&at);
-        let length = (6.5 * g.label.chars().count() as f64) as i32;
-        pixels.extend((0..=length / 6).map(|i| (px + dx + 6 * i, py + dy)));
-    }
-    pixels
-}
+/// A chart of the SVG backend.
+pub(super) type Chart<'a, 'b, X, Y> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>;
 
 fn draw_series<X, Y>(
     chart: &mut Chart<'_, '_, X, Y>,
@@ -555,8 +497,7 @@ where
     let font = ("sans-serif", TEXT)
         .into_font()
         .color(&RGBColor(150, 40, 40));
-    let mut verticals = 0;
-    for g in &plot.guides {
+    for (g, offset, _) in guide_labels(plot, chart) {
         let (a, b) = match g.orientation {
             Orientation::Horizontal => ((xr.start, g.value), (xr.end, g.value)),
             Orientation::Vertical => ((g.value, yr.start), (g.value, yr.end)),
@@ -569,14 +510,9 @@ where
         chart
             .draw_series(DashedLineSeries::new(vec![a, b], 4, 4, style))
             .map_err(draw_error)?;
-        // The label sits just inside the axes: above a horizontal line at the left, beside a
-        // vertical line at the top, each vertical line's label one line below the previous one.
-        let (at, offset) = match g.orientation {
-            Orientation::Horizontal => (a, (4, -16)),
-            Orientation::Vertical => {
-                verticals += 1;
-                (b, (4, 4 + 16 * (verticals - 1)))
-            }
+        let at = match g.orientation {
+            Orientation::Horizontal => a,
+            Orientation::Vertical => b,
         };
         chart
             .draw_series(std::iter::once(
@@ -585,6 +521,53 @@ where
             .map_err(draw_error)?;
     }
     Ok(())
+}
+
+/// Each guide with its label's offset in pixels from the guide's top (vertical) or left
+/// (horizontal) end, and the label's estimated length. The label sits just inside the axes:
+/// above a horizontal line at the left; beside a vertical line at the top, each vertical line's
+/// label one line below the previous one, to the right of its line unless it would cross
+/// another vertical line or the axes' edge there and not on the left.
+pub(super) fn guide_labels<'p, X, Y>(
+    plot: &'p Plot,
+    chart: &Chart<'_, '_, X, Y>,
+) -> Vec<(&'p super::Guide, (i32, i32), i32)>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let (yr, area) = (chart.y_range(), chart.plotting_area().get_pixel_range());
+    let column = |g: &super::Guide| chart.backend_coord(&(g.value, yr.end)).0;
+    let lines: Vec<i32> = plot
+        .guides
+        .iter()
+        .filter(|g| g.orientation == Orientation::Vertical)
+        .map(column)
+        .collect();
+    let clear = |from: i32, to: i32, own: i32| {
+        from >= area.0.start
+            && to <= area.0.end
+            && lines.iter().all(|&l| l == own || l < from || l > to)
+    };
+    let mut verticals = 0;
+    plot.guides
+        .iter()
+        .map(|g| {
+            let length = (6.5 * g.label.chars().count() as f64) as i32;
+            let offset = match g.orientation {
+                Orientation::Horizontal => (4, -16),
+                Orientation::Vertical => {
+                    let x = column(g);
+                    verticals += 1;
+                    let right = clear(x + 4, x + 4 + length, x);
+                    let left = clear(x - 4 - length, x - 4, x);
+                    let dx = if !right && left { -4 - length } else { 4 };
+                    (dx, 4 + 16 * (verticals - 1))
+                }
+            };
+            (g, offset, length)
+        })
+        .collect()
 }
 
 /// Notes, each moved to the first of a few offsets where its box overlaps no earlier note and

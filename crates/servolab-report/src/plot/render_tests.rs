@@ -141,3 +141,127 @@ fn the_legend_avoids_the_data() {
         "legend at y = {legend_y}"
     );
 }
+
+/// The vertices of the paths drawn in `colour` (one list a path) and the legend's box (its
+/// translucent background), from the SVG text.
+fn vertices_and_legend(svg: &str, colour: &str) -> (Vec<Vec<(f64, f64)>>, (f64, f64, f64, f64)) {
+    let attribute = |element: &str, name: &str| -> f64 {
+        let start = element.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        let rest = &element[start..];
+        rest[..rest.find('"').unwrap()].parse().unwrap()
+    };
+    let mut vertices = Vec::new();
+    for element in svg.split('<').filter(|e| e.starts_with("path")) {
+        if !element.contains(&format!("stroke=\"{colour}\"")) {
+            continue;
+        }
+        let d_start = element.find(" d=\"").unwrap() + 4;
+        let d = &element[d_start..d_start + element[d_start..].find('"').unwrap()];
+        let points = d.split(['M', 'L', ' ']).filter(|p| !p.is_empty());
+        vertices.push(
+            points
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect(),
+        );
+    }
+    let legend = svg
+        .split('<')
+        .find(|e| e.starts_with("rect") && e.contains("opacity=\"0.7\""))
+        .expect("a legend");
+    let (x, y) = (attribute(legend, "x"), attribute(legend, "y"));
+    let (w, h) = (attribute(legend, "width"), attribute(legend, "height"));
+    (vertices, (x, y, x + w, y + h))
+}
+
+/// A curve through every corner (two periods of a sine over the whole axis) leaves the legend
+/// no clear corner: the vertical axis widens and no vertex of the curve is under the legend.
+/// Before the widening the legend covered the curve (the check fails without it).
+#[test]
+fn the_legend_gets_room_where_every_corner_has_data() {
+    let x: Vec<f64> = (0..=200).map(|i| f64::from(i) * 0.025).collect();
+    let y: Vec<f64> = x
+        .iter()
+        .map(|t| 250.0 * (std::f64::consts::TAU * t / 2.5 + 0.6).sin())
+        .collect();
+    let plot = Plot::new(Axis::linear("t (s)"), Axis::linear("e (counts)"))
+        .with_series(Series::line("predicted", x.clone(), y.clone()).colored(0))
+        .with_series(Series::line("lab", x, y.iter().map(|v| -0.8 * v).collect()).colored(1))
+        .sized(310, 240);
+    let svg = render_svg(&plot).unwrap();
+    let (mut paths, (x0, y0, x1, y1)) = vertices_and_legend(&svg, "#0072B2");
+    paths.extend(vertices_and_legend(&svg, "#D55E00").0);
+    let inside = |&(x, y): &(f64, f64)| x > x0 && x < x1 && y > y0 && y < y1;
+    // The legend's own sample lines are drawn in the series' colours, inside its box.
+    paths.retain(|p| !p.iter().all(inside));
+    let vertices: Vec<(f64, f64)> = paths.concat();
+    assert!(vertices.len() > 100, "{} vertices", vertices.len());
+    let under: Vec<_> = vertices.iter().filter(|v| inside(v)).collect();
+    assert!(
+        under.is_empty(),
+        "under the legend {:?}: {under:?}",
+        (x0, y0, x1, y1)
+    );
+    // The data keep at least half the height: the range at most doubles.
+    let (_, (lo, hi)) = ranges(&plot).unwrap();
+    assert!(hi - lo <= 2.0 * 1.1 * 2.0 * 250.0, "{lo}..{hi}");
+    assert!(hi - lo > 1.1 * 2.0 * 250.0, "{lo}..{hi}: not widened");
+}
+
+/// Two vertical guides close together: the first one's label goes to the left of its line
+/// rather than across the second line (the spectrum's "suggested" and "high" lines).
+#[test]
+fn a_guide_label_does_not_cross_another_guide() {
+    let x: Vec<f64> = (1..=100).map(|i| f64::from(i) * 0.1).collect();
+    let label = "suggested = target ωn 10.4 rad/s";
+    let plot = Plot::new(Axis::log("f (Hz)"), Axis::log("|R(f)| (counts·s)"))
+        .with_series(Series::line(
+            "",
+            x.clone(),
+            x.iter().map(|f| 1.0 / f).collect(),
+        ))
+        .with_guide(Orientation::Vertical, 1.66, label)
+        .with_guide(Orientation::Vertical, 4.36, "high 27.4 rad/s")
+        .sized(940, 320);
+    let svg = render_svg(&plot).unwrap();
+    let text_x = |wanted: &str| -> f64 {
+        let element = svg
+            .split('<')
+            .find(|e| {
+                e.starts_with("text") && e.split_once('>').is_some_and(|(_, t)| t.trim() == wanted)
+            })
+            .unwrap();
+        let start = element.find(" x=\"").unwrap() + 4;
+        element[start..start + element[start..].find('"').unwrap()]
+            .parse()
+            .unwrap()
+    };
+    // The lines' pixel columns, from the dashed paths' first vertex.
+    let columns: Vec<f64> = svg
+        .split('<')
+        .filter(|e| e.starts_with("path") && e.contains("stroke=\"#962828\""))
+        .flat_map(|e| {
+            let start = e.find(" d=\"M").unwrap() + 5;
+            let d = &e[start..];
+            d.split(['M', 'L', ' '])
+                .filter_map(|p| p.split_once(',').map(|(x, _)| x.parse::<f64>().unwrap()))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let (first, second) = (
+        columns.iter().copied().fold(f64::INFINITY, f64::min),
+        columns.iter().copied().fold(0.0, f64::max),
+    );
+    let start = text_x(label);
+    let end = start + 6.5 * label.chars().count() as f64;
+    assert!(
+        end < second || start > second,
+        "'{label}' spans {start}..{end}, across the line at {second}"
+    );
+    assert!(
+        end <= first,
+        "on the left of its own line at {first}: {start}..{end}"
+    );
+}

@@ -62,7 +62,9 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
             1,
             &[spectrum(r)],
             &format!(
-                "Fourier magnitude of the reference on log axes (values more than {} decades below the largest are not drawn) with the suggested ωn range and the target ωn (the brief's Figure 4b).",
+                "Fourier magnitude |R(f)| of the reference on log axes, from the decade below its resolution 1/(NT) = {} Hz to the Nyquist frequency {} Hz (values more than {} decades below the largest are not drawn), with the suggested ωn range and the target ωn (the brief's Figure 4b).",
+                format::number(1.0 / (tr.len() as f64 * tr.sample_time_s()), 3),
+                format::number(0.5 / tr.sample_time_s(), 3),
                 crate::plot::DEFAULT_LOG_DECADES
             ),
         )?,
@@ -75,24 +77,45 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     ))
 }
 
+/// The frequencies the spectrum means something at, Hz: from the decade at or below the
+/// resolution 1/(N T) of the N-sample reference (below it the zero-padded transform only
+/// interpolates towards the mean) to the Nyquist frequency.
+fn spectrum_range_hz(r: &RunResult) -> (f64, f64) {
+    let duration_s = r.trajectory.len() as f64 * r.trajectory.sample_time_s();
+    let low = 10f64.powf((1.0 / duration_s).log10().floor());
+    let nyquist = 0.5 / r.trajectory.sample_time_s();
+    (low, nyquist)
+}
+
 /// The spectrum with the suggested range and the target as vertical lines. The three lines are
-/// labelled at the top, one below the other where they are close.
+/// labelled at the top, one below the other where they are close (the series needs no legend:
+/// the axis names it).
 fn spectrum(r: &RunResult) -> Plot {
     let b = &r.bandwidth;
     let hz = |w: f64| w / std::f64::consts::TAU;
     let (lo, hi) = (b.suggested_range_rad_s[0], b.suggested_range_rad_s[1]);
-    let x: Vec<f64> = b.frequency_hz.iter().skip(1).copied().collect();
-    let y: Vec<f64> = b.magnitude_counts_s.iter().skip(1).copied().collect();
+    let (f_low, f_high) = spectrum_range_hz(r);
+    let (x, y): (Vec<f64>, Vec<f64>) = b
+        .frequency_hz
+        .iter()
+        .zip(&b.magnitude_counts_s)
+        .filter(|&(&f, _)| f >= f_low && f <= f_high)
+        .map(|(&f, &m)| (f, m))
+        .unzip();
     let target = r.target.natural_frequency_rad_s;
-    let mut plot = Plot::new(Axis::log("f (Hz)"), Axis::log("|R(f)| (counts·s)"))
-        .titled("Fourier magnitude of the position")
-        .with_series(Series::line("|R(f)|", x, y).styled(Style::Points(Marker::Dot)))
-        .with_guide(
-            Orientation::Vertical,
-            hz(lo),
-            &format!("low {} rad/s", format::number(lo, 3)),
-        )
-        .sized(940, 320);
+    let mut plot = Plot::new(
+        Axis::log("f (Hz)").with_range(f_low * (1.0 - 1e-9), f_high),
+        Axis::log("|R(f)| (counts·s)"),
+    )
+    .titled("Fourier magnitude of the position")
+    .with_series(Series::line("|R(f)|", x, y).styled(Style::Points(Marker::Dot)))
+    .without_legend()
+    .with_guide(
+        Orientation::Vertical,
+        hz(lo),
+        &format!("low {} rad/s", format::number(lo, 3)),
+    )
+    .sized(940, 320);
     if (hi / lo - 1.0).abs() > 1e-6 {
         plot = plot.with_guide(
             Orientation::Vertical,
