@@ -142,9 +142,14 @@ fn the_legend_avoids_the_data() {
     );
 }
 
+/// A path's vertices, pixels.
+type Vertices = Vec<(f64, f64)>;
+/// A box: left, top, right, bottom, pixels.
+type PixelBox = (f64, f64, f64, f64);
+
 /// The vertices of the paths drawn in `colour` (one list a path) and the legend's box (its
 /// translucent background), from the SVG text.
-fn vertices_and_legend(svg: &str, colour: &str) -> (Vec<Vec<(f64, f64)>>, (f64, f64, f64, f64)) {
+fn vertices_and_legend(svg: &str, colour: &str) -> (Vec<Vertices>, PixelBox) {
     let attribute = |element: &str, name: &str| -> f64 {
         let start = element.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
         let rest = &element[start..];
