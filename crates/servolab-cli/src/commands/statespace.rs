@@ -246,7 +246,7 @@ pub(crate) fn structure_name(s: &StateSpaceStructure) -> String {
     let estimator = (s.estimator != EstimatorKind::None)
         .then(|| (s.estimator, s.estimator_source.contains("Kalman")));
     structure_words(
-        Some(s.method_name()),
+        Some(s.method().name()),
         s.feedforward,
         s.friction_feedforward_v,
         s.integral,
