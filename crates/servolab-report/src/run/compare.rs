@@ -1,8 +1,9 @@
 //! Every design compared: one table, the predicted-against-measured discussion from its
 //! numbers, and the RMS-against-peak-command trade-off.
 
+use servolab::design::verdict;
 use servolab::export::controller_files::DesignMethod;
-use servolab::pipeline::RunResult;
+use servolab::pipeline::{DesignOutcome, RunResult};
 
 use super::{Figures, lab_label};
 use crate::error::Result;
@@ -61,6 +62,7 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
         ),
     })];
     blocks.push(Block::Paragraph(discussion(r)));
+    blocks.extend(super::hold::blocks(r, figures)?);
     for f in &r.failures {
         blocks.push(Block::Paragraph(format!(
             "No {} design ({}): {}",
@@ -77,74 +79,174 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     ))
 }
 
-/// The predicted-versus-measured discussion, from the numbers.
+/// The predicted-versus-measured discussion, from the numbers: the submitted designs, then
+/// every Part I design of the table ranked by how far the rig departs from its prediction,
+/// with the cause each figure shows, and whether the departure follows the margins or the
+/// chatter (Spearman's ρ over the table).
 fn discussion(r: &RunResult) -> String {
     if r.lab_rig.is_none() {
         return "No lab figures: the designs were not run on a rig.".into();
     }
-    let mut changes = Vec::new();
-    for d in r.designs.iter().filter(|d| d.submitted) {
-        let (Some(p), Some(l)) = (
-            d.predicted.rms_error_counts,
-            d.lab.as_ref().map(|l| l.metrics.rms_error_counts),
-        ) else {
-            continue;
-        };
-        changes.push((d, p, l, 100.0 * (l - p) / p));
-    }
-    let signed = |c: f64| {
-        format!(
-            "{}{}",
-            if c >= 0.0 { "+" } else { "" },
-            format::decimals(c, 0)
-        )
-    };
-    let parts: Vec<String> = changes
+    let all = departures(r);
+    let parts: Vec<String> = all
         .iter()
-        .map(|(d, p, l, c)| {
+        .filter(|x| x.design.submitted)
+        .map(|x| {
             format!(
                 "{} {} → {} counts ({} %)",
-                d.kind,
-                format::number(*p, 4),
-                format::number(*l, 4),
-                signed(*c)
+                x.design.kind,
+                format::number(x.predicted, 4),
+                format::number(x.measured, 4),
+                signed(x.change_pct)
             )
         })
         .collect();
-    let by_size =
-        |a: &&(_, f64, f64, f64), b: &&(_, f64, f64, f64)| a.3.abs().total_cmp(&b.3.abs());
-    let extremes = match (
-        changes.iter().max_by(by_size),
-        changes.iter().min_by(by_size),
-    ) {
-        (Some(most), Some(least)) if changes.len() > 1 => {
-            let margins = |d: &servolab::pipeline::DesignOutcome| {
-                format!(
-                    "PM {}°, chatter {} V",
-                    format::optional(
-                        d.predicted.margins.phase_margin.map(|m| m.phase_margin_deg),
-                        3
-                    ),
-                    format::optional(d.predicted.chatter_v, 3)
-                )
-            };
-            format!(
-                " The largest departure is {}'s ({} %; {}), the smallest {}'s ({} %; {}).",
-                most.0.kind,
-                signed(most.3),
-                margins(most.0),
-                least.0.kind,
-                signed(least.3),
-                margins(least.0)
-            )
-        }
-        _ => String::new(),
-    };
     format!(
-        "Predicted → measured RMS of the submitted designs: {}.{extremes} The prediction is the linear loop on the chosen model; the {} adds what the model leaves out: Coulomb and static friction, quantization of the command and of the angle, amplifier limits and the beam mode.",
+        "Predicted → measured RMS of the submitted designs: {}.{}{} The prediction is the linear loop on the chosen model; the {} adds what the model leaves out: Coulomb and static friction, quantization of the command and of the angle, amplifier limits and the beam mode.",
         parts.join("; "),
+        largest_departures(r, &all),
+        follows_margins(&all),
         lab_label(r)
     )
+}
+
+/// A Part I design's prediction against the rig.
+struct Departure<'a> {
+    design: &'a DesignOutcome,
+    label: String,
+    predicted: f64,
+    measured: f64,
+    change_pct: f64,
+}
+
+/// Every Part I design and counter-example with a prediction and a rig run, the largest
+/// |departure| first.
+fn departures(r: &RunResult) -> Vec<Departure<'_>> {
+    let counter = r
+        .counter_examples
+        .iter()
+        .map(|d| (d, " at the target's ωn"));
+    let mut out: Vec<Departure<'_>> = r
+        .designs
+        .iter()
+        .map(|d| (d, ""))
+        .chain(counter)
+        .filter_map(|(d, note)| {
+            let predicted = d.predicted.rms_error_counts?;
+            let measured = d.lab.as_ref()?.metrics.rms_error_counts;
+            Some(Departure {
+                design: d,
+                label: format!("{} ({}{note})", d.kind, d.method.name()),
+                predicted,
+                measured,
+                change_pct: 100.0 * (measured - predicted) / predicted,
+            })
+        })
+        .collect();
+    out.sort_by(|a, b| b.change_pct.abs().total_cmp(&a.change_pct.abs()));
+    out
+}
+
+fn signed(c: f64) -> String {
+    format!(
+        "{}{}",
+        if c >= 0.0 { "+" } else { "" },
+        format::decimals(c, 0)
+    )
+}
+
+/// The two largest departures of the table, each with its margin and what its rig run shows.
+fn largest_departures(r: &RunResult, all: &[Departure<'_>]) -> String {
+    if all.len() < 2 {
+        return String::new();
+    }
+    let words: Vec<String> = all
+        .iter()
+        .take(2)
+        .map(|x| {
+            format!(
+                "{} {} % (PM {}°): {}",
+                x.label,
+                signed(x.change_pct),
+                format::optional(
+                    x.design
+                        .predicted
+                        .margins
+                        .phase_margin
+                        .map(|m| m.phase_margin_deg),
+                    3
+                ),
+                cause(r, x.design)
+            )
+        })
+        .collect();
+    format!(
+        " Of the {} Part I designs in the table, the rig departs most from {}.",
+        all.len(),
+        words.join("; and from ")
+    )
+}
+
+/// What a design's rig run shows that its prediction does not: a beam that never moves, a
+/// saturated command, or neither.
+pub(super) fn cause(r: &RunResult, d: &DesignOutcome) -> String {
+    let Some(lab) = &d.lab else {
+        return "no rig run".into();
+    };
+    let m = &lab.metrics;
+    if verdict::beam_never_moves(m, &r.trajectory.position_counts) {
+        format!(
+            "the beam never moves, its command peaking at {} V, below the {} V that breaks the friction away",
+            format::number(m.peak_command_v, 3),
+            format::optional(r.identification.friction.static_v, 3)
+        )
+    } else if m.saturated_fraction > servolab::pipeline::stages::MAX_LAB_SATURATED_FRACTION {
+        format!(
+            "its command saturates on {} % of the samples",
+            format::number(100.0 * m.saturated_fraction, 3)
+        )
+    } else {
+        format!(
+            "neither a still beam nor saturation ({} % saturated)",
+            format::number(100.0 * m.saturated_fraction, 3)
+        )
+    }
+}
+
+/// Whether |departure| rises or falls with the phase margin and with the chatter over the
+/// table, by Spearman's ρ (|ρ| < 0.3: it does not follow).
+fn follows_margins(all: &[Departure<'_>]) -> String {
+    let pairs = |figure: fn(&DesignOutcome) -> Option<f64>| -> (Vec<f64>, Vec<f64>) {
+        all.iter()
+            .filter_map(|x| Some((figure(x.design)?, x.change_pct.abs())))
+            .unzip()
+    };
+    let pm = pairs(|d| d.predicted.margins.phase_margin.map(|m| m.phase_margin_deg));
+    let chatter = pairs(|d| d.predicted.chatter_v);
+    let say = |name: &str, (x, y): &(Vec<f64>, Vec<f64>)| {
+        verdict::rank_correlation(x, y).map(|rho| {
+            let how = if rho >= 0.3 {
+                format!("rises with the {name}")
+            } else if rho <= -0.3 {
+                format!("falls as the {name} rises")
+            } else {
+                format!("does not follow the {name}")
+            };
+            format!(
+                "{how} (Spearman's ρ = {} over {} designs)",
+                format::decimals(rho, 2),
+                x.len()
+            )
+        })
+    };
+    let found: Vec<String> = [say("phase margin", &pm), say("chatter", &chatter)]
+        .into_iter()
+        .flatten()
+        .collect();
+    if found.is_empty() {
+        return String::new();
+    }
+    format!(" The departure {}.", found.join("; it "))
 }
 
 fn tradeoff(r: &RunResult, figures: &mut Figures) -> Result<Block> {

@@ -16,6 +16,7 @@
 
 mod compare;
 mod design;
+mod hold;
 mod identification;
 mod state_space;
 mod summary;

@@ -122,6 +122,22 @@ fn loop_misses(r: &RunResult, d: &DesignOutcome, out: &mut Vec<Miss>) {
             },
         );
     }
+    let spec = servolab::design::verdict::SPEC_MIN_PHASE_MARGIN_DEG;
+    if let Some(pm) = p.margins.phase_margin
+        && pm.phase_margin_deg >= c.min_phase_margin_deg
+        && pm.phase_margin_deg < spec
+    {
+        push_miss(
+            out,
+            format!(
+                "PM {}° < {}° (the lab's specification; the tuners' limit is {}°)",
+                format::number(pm.phase_margin_deg, 3),
+                format::number(spec, 3),
+                format::number(c.min_phase_margin_deg, 3)
+            ),
+            "set [design.constraints] min_phase_margin_deg = 40 to tune for it, at a higher RMS on the rig",
+        );
+    }
 }
 
 /// The misses of robustness and on the rig: chatter, Ms over the model set, saturation on the rig,

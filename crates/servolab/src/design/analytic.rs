@@ -40,7 +40,8 @@ use serde::Serialize;
 
 use crate::controller::{Controller, ControllerKind};
 use crate::design::root_locus::{
-    RootLocusOptions, closed_loop_poles, gains_for_damping, pick_solution, root_locus,
+    RootLocusOptions, closed_loop_poles, gains_for_damping, gains_for_frequency, pick_solution,
+    root_locus,
 };
 use crate::design::targets::PoleTarget;
 use crate::error::{Error, Result};
@@ -113,6 +114,66 @@ pub fn design(
         rule: format!("{rule}; K from the magnitude condition"),
         controller,
         placement_error,
+    })
+}
+
+/// The brief's first counter-example: P with the gain at which the closed-loop pair has the
+/// target's natural frequency (the smallest such stable gain, else the smallest such gain),
+/// whatever its damping; for an integrating plant with a slow pole that damping is tiny
+/// (ζ ≈ p/(2ωn)), so the loop rings. Its [`AnalyticDesign::target`] is the pair it reaches.
+///
+/// ```
+/// use servolab::design::analytic::p_at_natural_frequency;
+/// let plant = servolab::brief::g1_zoh(0.04).unwrap();
+/// let d = p_at_natural_frequency(&plant, 3.0).unwrap();
+/// assert!((d.target.natural_frequency_rad_s - 3.0).abs() < 1e-6);
+/// // 0.4 / (2 · 3) ≈ 0.067 in continuous time, less the ZOH's half-sample delay
+/// assert!(d.target.damping_ratio < 0.067);
+/// ```
+///
+/// # Errors
+/// A frequency the P locus never reaches with a complex pair.
+pub fn p_at_natural_frequency(
+    plant: &TransferFunction<Discrete>,
+    natural_frequency_rad_s: f64,
+) -> Result<AnalyticDesign> {
+    let t = plant.sample_time_s();
+    let shape = Controller::P { k: 1.0 };
+    let loop_shape = Loop::unit_gain(&shape, plant)?.loop_gain().clone();
+    let locus = root_locus(&loop_shape, &RootLocusOptions::default())?;
+    let solutions = gains_for_frequency(&loop_shape, &locus, natural_frequency_rad_s)?;
+    let Some(pick) = solutions
+        .iter()
+        .find(|s| s.stable)
+        .or(solutions.first())
+        .copied()
+    else {
+        return Err(fail(
+            ControllerKind::P,
+            "its root locus has no complex pair at this ωn; lower design.natural_frequency_rad_s",
+        ));
+    };
+    let target = PoleTarget::new(
+        pick.damping_ratio.clamp(1e-6, 1.0 - 1e-6),
+        natural_frequency_rad_s,
+    )?;
+    Ok(AnalyticDesign {
+        kind: ControllerKind::P,
+        target,
+        target_pole: target.z_plane_pole(t),
+        rule: format!(
+            "K from the root locus at the target's ωn = {:.4} rad/s, where P leaves the pair \
+             at ζ = {:.4}{}",
+            pick.natural_frequency_rad_s,
+            pick.damping_ratio,
+            if pick.stable {
+                ""
+            } else {
+                " (unstable: no stable gain reaches this ωn)"
+            }
+        ),
+        controller: shape.with_gain(pick.gain),
+        placement_error: (pick.pole - target.z_plane_pole(t)).norm(),
     })
 }
 

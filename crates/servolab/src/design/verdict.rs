@@ -69,3 +69,124 @@ pub fn hold_error_counts(samples: &LoopSamples, hold_s: f64) -> Option<f64> {
         .collect();
     Some(held.iter().sum::<f64>() / held.len() as f64)
 }
+
+/// The phase margin the lab's specification asks of a submitted design, degrees. The tuners'
+/// default limit is lower ([`crate::design::tune::Constraints`], 30°): tuned for 40° on the
+/// default rig the designs measure worse (`servolab run` with `[design.constraints]
+/// min_phase_margin_deg = 40`: the best submitted design about 54 counts on the rig against 41),
+/// so a design that meets the tuners' limit but not this one is flagged, not refused.
+pub const SPEC_MIN_PHASE_MARGIN_DEG: f64 = 40.0;
+
+/// The lab's specifications, each a figure and its limit: |GM| ≥ 6 dB, PM ≥ 40°, Ms ≤ 2,
+/// chatter ≤ 0.05 V, at most 5 % of the samples saturated, peak |v| ≤ 4 V.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SpecFigures {
+    /// Smallest |gain margin|, dB (`None`: infinite).
+    pub gain_margin_db: Option<f64>,
+    /// Smallest phase margin, degrees (`None`: no crossover).
+    pub phase_margin_deg: Option<f64>,
+    /// Sensitivity peak Ms.
+    pub sensitivity_peak: Option<f64>,
+    /// Chatter, volts.
+    pub chatter_v: Option<f64>,
+    /// Share of saturated samples.
+    pub saturated_fraction: Option<f64>,
+    /// Peak unclipped command, volts.
+    pub peak_command_v: Option<f64>,
+}
+
+/// Every specification of [`SpecFigures`] that the figures miss, in words with the figure and
+/// the limit (a figure that is `None` misses nothing).
+///
+/// ```
+/// use servolab::design::verdict::{SpecFigures, missed_specifications};
+/// let f = SpecFigures { phase_margin_deg: Some(30.5), sensitivity_peak: Some(1.9),
+///     ..SpecFigures::default() };
+/// assert_eq!(missed_specifications(&f), vec!["PM 30.5° < 40°".to_string()]);
+/// ```
+pub fn missed_specifications(f: &SpecFigures) -> Vec<String> {
+    let below = |v: Option<f64>, limit: f64| v.filter(|v| *v < limit);
+    let above = |v: Option<f64>, limit: f64| v.filter(|v| *v > limit);
+    let mut out = Vec::new();
+    if let Some(g) = below(f.gain_margin_db.map(f64::abs), 6.0) {
+        out.push(format!("|GM| {g:.1} dB < 6 dB"));
+    }
+    if let Some(p) = below(f.phase_margin_deg, SPEC_MIN_PHASE_MARGIN_DEG) {
+        out.push(format!("PM {p:.1}° < {SPEC_MIN_PHASE_MARGIN_DEG}°"));
+    }
+    if let Some(m) = above(f.sensitivity_peak, 2.0) {
+        out.push(format!("Ms {m:.2} > 2"));
+    }
+    if let Some(c) = above(f.chatter_v, 0.05) {
+        out.push(format!("chatter {c:.3} V > 0.05 V"));
+    }
+    if let Some(s) = above(f.saturated_fraction, 0.05) {
+        out.push(format!("{:.1} % of samples saturated > 5 %", 100.0 * s));
+    }
+    if let Some(v) = above(f.peak_command_v, 4.0) {
+        out.push(format!("peak |v| {v:.2} V > 4 V"));
+    }
+    out
+}
+
+/// Spearman's rank correlation of paired samples (ties take their mean rank): +1 when `y`
+/// rises with `x` in rank, −1 when it falls; `None` for fewer than three pairs or a sample
+/// whose ranks are all equal.
+///
+/// ```
+/// use servolab::design::verdict::rank_correlation;
+/// assert_eq!(rank_correlation(&[1.0, 2.0, 3.0], &[10.0, 20.0, 90.0]), Some(1.0));
+/// assert_eq!(rank_correlation(&[1.0, 2.0, 3.0], &[5.0, 4.0, -1.0]), Some(-1.0));
+/// assert_eq!(rank_correlation(&[1.0, 1.0, 1.0], &[5.0, 4.0, -1.0]), None);
+/// ```
+pub fn rank_correlation(x: &[f64], y: &[f64]) -> Option<f64> {
+    if x.len() != y.len() || x.len() < 3 {
+        return None;
+    }
+    let (rx, ry) = (ranks(x), ranks(y));
+    let mean = (x.len() as f64 + 1.0) / 2.0;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in rx.iter().zip(&ry) {
+        sxy += (a - mean) * (b - mean);
+        sxx += (a - mean) * (a - mean);
+        syy += (b - mean) * (b - mean);
+    }
+    (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
+}
+
+/// 1-based ranks, ties sharing their mean rank.
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..v.len()).collect();
+    order.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut out = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let mut j = i;
+        while j + 1 < order.len() && v[order[j + 1]] == v[order[i]] {
+            j += 1;
+        }
+        let rank = (i + j) as f64 / 2.0 + 1.0;
+        for &k in &order[i..=j] {
+            out[k] = rank;
+        }
+        i = j + 1;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against scipy 1.17.1: `scipy.stats.rankdata` gives the mean ranks below and
+    /// `scipy.stats.spearmanr(x, y).statistic` = 0.19885368120992467 (to 1e-12).
+    #[test]
+    fn rank_correlation_with_ties_is_pearson_of_mean_ranks() {
+        let x = [3.0, 1.0, 4.0, 1.0, 5.0, 9.0, 2.0, 6.0];
+        let y = [2.0, 7.0, 1.0, 8.0, 2.0, 8.0, 1.0, 8.0];
+        assert_eq!(ranks(&x), vec![4.0, 1.5, 5.0, 1.5, 6.0, 8.0, 3.0, 7.0]);
+        assert_eq!(ranks(&y), vec![3.5, 5.0, 1.5, 7.0, 3.5, 7.0, 1.5, 7.0]);
+        let rho = rank_correlation(&x, &y).unwrap();
+        assert!((rho - 0.19885368120992467).abs() < 1e-12, "{rho}");
+    }
+}

@@ -12,6 +12,7 @@
 //! | [`dynamics`] | D/A, ZOH, amplifier, stick-slip motor, beam mode, encoder; RK4 | [`dynamics::Rig`] |
 //! | [`experiment`] | the seed's three identification experiments | [`experiment::run_experiments`] |
 //! | [`evaluate`] | a controller on the rig over the trajectory | [`evaluate::evaluate_on_rig`] |
+//! | [`ensemble`] | the lab rig and seeded variations of it, controllers on all of them in parallel | [`ensemble::evaluate_on_ensemble`] |
 //!
 //! **The wall.** Identification and design must never read the rig's parameters: they see only
 //! experiment data ([`crate::data::ExperimentSet`]), exactly as a student sees only `data.mat`.
@@ -31,6 +32,7 @@
 //! ```
 
 pub mod dynamics;
+pub mod ensemble;
 pub mod evaluate;
 pub mod experiment;
 pub mod rig;

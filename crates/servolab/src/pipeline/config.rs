@@ -13,6 +13,7 @@ use crate::controller::ControllerKind;
 use crate::data::{ExperimentSet, VariableMap};
 use crate::design::tune::{Constraints, Robustness};
 use crate::error::{Error, Result};
+use crate::lab::ensemble::EnsembleSpec;
 use crate::trajectory::TrajectorySpec;
 
 /// The whole configuration.
@@ -226,6 +227,9 @@ pub struct LabConfig {
     pub evaluate: LabEvaluation,
     /// Travel limit of the bumpers, ± counts.
     pub travel_limit_counts: f64,
+    /// The rigs besides the lab rig that the submitted design of each form is chosen on
+    /// (`[lab.ensemble]`, [`crate::lab::ensemble`]).
+    pub ensemble: EnsembleSpec,
 }
 
 impl Default for LabConfig {
@@ -233,9 +237,13 @@ impl Default for LabConfig {
         LabConfig {
             evaluate: LabEvaluation::Auto,
             travel_limit_counts: crate::brief::TRAVEL_LIMIT_COUNTS,
+            ensemble: EnsembleSpec::default(),
         }
     }
 }
+
+/// The most varied rigs `[lab.ensemble] count` accepts.
+pub const MAX_ENSEMBLE_RIGS: usize = 64;
 
 /// When the designs are evaluated on the virtual rig.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -399,6 +407,21 @@ impl RunConfig {
                 "a finite number of counts above 0",
             );
         }
+        let e = &self.lab.ensemble;
+        if !(0.0..=crate::lab::rig::MAX_VARIATION).contains(&e.variation_fraction) {
+            return bad(
+                "lab.ensemble.variation_fraction",
+                e.variation_fraction,
+                "a fraction from 0 to 0.5",
+            );
+        }
+        if e.count > MAX_ENSEMBLE_RIGS {
+            return bad(
+                "lab.ensemble.count",
+                e.count as f64,
+                "at most 64 varied rigs (each costs about 0.5 ms per design on one core)",
+            );
+        }
         Ok(())
     }
 }
@@ -465,6 +488,14 @@ evaluate = "auto"             # "auto": on the rig that made the data (skipped f
                               # data); "always": also with your data, on a generic rig,
                               # labelled so; "never"
 travel_limit_counts = 1500.0  # the bumpers, ± counts from the start
+
+[lab.ensemble]                # the submitted design of each form is the one with the lowest
+                              # worst-case RMS over the lab rig and these varied rigs, among
+                              # those meeting every specification (on every rig: ≤ 5 %
+                              # saturated, off the bumpers)
+count = 4                     # varied rigs besides the lab rig (0: the lab rig alone)
+variation_fraction = 0.2      # each physical parameter varied by up to ± this fraction
+first_seed = 1000             # seeds of the varied rigs: first_seed, first_seed + 1, …
 "#;
 
 #[cfg(test)]
@@ -515,5 +546,15 @@ mod tests {
         assert!(RunConfig::from_toml_str("[design]\nforms = []").is_err());
         assert!(RunConfig::from_toml_str("[design]\nforms = [\"lag\"]").is_err());
         assert!(RunConfig::from_toml_str("[data]\nvary = 0.9").is_err());
+        let e = RunConfig::from_toml_str("[lab.ensemble]\nvariation_fraction = 0.6").unwrap_err();
+        assert!(
+            e.to_string().contains("lab.ensemble.variation_fraction"),
+            "{e}"
+        );
+        let e = RunConfig::from_toml_str("[lab.ensemble]\ncount = 65").unwrap_err();
+        assert!(e.to_string().contains("lab.ensemble.count"), "{e}");
+        let c = RunConfig::from_toml_str("[lab.ensemble]\ncount = 0").unwrap();
+        assert_eq!(c.lab.ensemble.count, 0);
+        assert_eq!(c.lab.ensemble.variation_fraction, 0.2);
     }
 }

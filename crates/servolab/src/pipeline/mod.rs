@@ -49,12 +49,13 @@ use crate::design::evaluate::DesignEvaluation;
 use crate::design::root_locus::RootLocus;
 use crate::design::targets::{PoleTarget, ZPlaneGrid, default_z_plane_grid};
 use crate::design::tune::Progress as TuneProgress;
-use crate::design::verdict::hold_error_counts;
+use crate::design::verdict::{SpecFigures, hold_error_counts, missed_specifications};
 use crate::error::{Error, Result};
 use crate::export::controller_files::{DesignFile, DesignMethod, MFile};
 use crate::export::model_file::{ModelFile, ModelSource};
 use crate::identify::structure::{DataSelection, Variant};
 use crate::identify::{Identification, IdentifyOptions, OrderRange, identify};
+use crate::lab::ensemble::EnsembleFigures;
 use crate::lab::evaluate::LabEvaluation;
 use crate::lab::experiment::{ExperimentSidecar, run_lab_experiments};
 use crate::lab::rig::RigParameters;
@@ -120,6 +121,9 @@ pub struct DesignOutcome {
     pub tuning: Option<TuningSummary>,
     /// The run on the virtual rig, when the lab stage ran.
     pub lab: Option<LabEvaluation>,
+    /// The figures on the lab rig and its varied rigs (`[lab.ensemble]`) that the submitted
+    /// design of each form is chosen by, when the lab stage ran.
+    pub ensemble: Option<EnsembleFigures>,
     /// Whether this is the submitted design of its form (the one in `<initials><type>.m`).
     pub submitted: bool,
     /// The design judged as the tuners judge (every figure over the model set, against the
@@ -203,6 +207,9 @@ pub struct RunResult {
     pub designs: Vec<DesignOutcome>,
     /// Designs that could not be made (a tuner that found no candidate meeting the constraints).
     pub failures: Vec<DesignFailure>,
+    /// The brief's counter-examples beside [`RunResult::designs`]: P at the target's ωn
+    /// ([`stages::DesignStage::counter_examples`]); no files are written for them.
+    pub counter_examples: Vec<DesignOutcome>,
     /// The rig of the lab figures (`None` when the lab stage did not run).
     pub lab_rig: Option<LabRig>,
     /// The lab rig's sample time, seconds (a generic rig takes the data's).
@@ -260,6 +267,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
             progress.stage("lab evaluation");
             let rig = stages::lab_rig(config, which, data_rig, time_base)?;
             stages::lab_stage(config, &rig, &mut stage.designs, inputs.reference)?;
+            stages::lab_stage(config, &rig, &mut stage.counter_examples, inputs.reference)?;
             stages::choose_on_rig(&mut stage.designs, &config.design.constraints);
             let options = state_space::evaluation_options(config);
             state_space::state_space_lab_stage(
@@ -286,6 +294,7 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         target: reference.target,
         designs: stage.designs,
         failures: stage.failures,
+        counter_examples: stage.counter_examples,
         lab_rig,
         lab_sample_time_s,
         state_space: part_two,
@@ -470,41 +479,56 @@ impl RunResult {
         Ok(files)
     }
 
-    /// The summary table, one row per design.
+    /// A design's row of the summary.
+    fn summary_row(&self, d: &DesignOutcome) -> SummaryRow {
+        SummaryRow {
+            kind: DesignKind::Form(d.kind),
+            method: d.method,
+            submitted: d.submitted,
+            parameters: d
+                .predicted
+                .controller
+                .parameters()
+                .into_iter()
+                .map(|(n, v)| (n.to_string(), v))
+                .collect(),
+            predicted_rms_error_counts: d.predicted.rms_error_counts,
+            lab_rms_error_counts: d.lab.as_ref().map(|l| l.metrics.rms_error_counts),
+            predicted_peak_command_v: d.predicted.peak_command_v,
+            lab_peak_command_v: d.lab.as_ref().map(|l| l.metrics.peak_command_v),
+            gain_margin_db: d.predicted.margins.gain_margin.map(|g| g.gain_margin_db),
+            phase_margin_deg: d.predicted.margins.phase_margin.map(|p| p.phase_margin_deg),
+            closed_loop_stable: d.predicted.margins.closed_loop_stable,
+            lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
+            structure: None,
+            lab_hold_error_counts: d
+                .lab
+                .as_ref()
+                .and_then(|l| hold_error_counts(&l.samples, HOLD_S)),
+            lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
+            lab_ensemble: d.ensemble.clone(),
+            missed_specifications: missed_specifications(&SpecFigures {
+                gain_margin_db: d.predicted.margins.gain_margin.map(|g| g.gain_margin_db),
+                phase_margin_deg: d.predicted.margins.phase_margin.map(|p| p.phase_margin_deg),
+                sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
+                chatter_v: d.predicted.chatter_v,
+                saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
+                peak_command_v: d.predicted.peak_command_v,
+            }),
+            binding_constraint: stages::binding_constraint(d, &self.config.design.constraints),
+            sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
+            hold_error_predicted_counts: d.score.as_ref().map(|s| s.hold_error_counts),
+            choice: d.choice.clone(),
+        }
+    }
+
+    /// The summary table, one row per design (Part I's, its counter-examples, Part II's).
     pub fn summary(&self) -> Summary {
         let rows = self
             .designs
             .iter()
-            .map(|d| SummaryRow {
-                kind: DesignKind::Form(d.kind),
-                method: d.method,
-                submitted: d.submitted,
-                parameters: d
-                    .predicted
-                    .controller
-                    .parameters()
-                    .into_iter()
-                    .map(|(n, v)| (n.to_string(), v))
-                    .collect(),
-                predicted_rms_error_counts: d.predicted.rms_error_counts,
-                lab_rms_error_counts: d.lab.as_ref().map(|l| l.metrics.rms_error_counts),
-                predicted_peak_command_v: d.predicted.peak_command_v,
-                lab_peak_command_v: d.lab.as_ref().map(|l| l.metrics.peak_command_v),
-                gain_margin_db: d.predicted.margins.gain_margin.map(|g| g.gain_margin_db),
-                phase_margin_deg: d.predicted.margins.phase_margin.map(|p| p.phase_margin_deg),
-                closed_loop_stable: d.predicted.margins.closed_loop_stable,
-                lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
-                structure: None,
-                lab_hold_error_counts: d
-                    .lab
-                    .as_ref()
-                    .and_then(|l| hold_error_counts(&l.samples, HOLD_S)),
-                lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
-                binding_constraint: stages::binding_constraint(d, &self.config.design.constraints),
-                sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
-                hold_error_predicted_counts: d.score.as_ref().map(|s| s.hold_error_counts),
-                choice: d.choice.clone(),
-            })
+            .chain(&self.counter_examples)
+            .map(|d| self.summary_row(d))
             .chain(
                 self.state_space
                     .designs
@@ -634,6 +658,14 @@ pub struct SummaryRow {
     pub lab_hold_error_counts: Option<f64>,
     /// Share of samples whose command exceeded the limit on the rig.
     pub lab_saturated_fraction: Option<f64>,
+    /// The figures on the lab rig and its varied rigs that the choice of the submitted design
+    /// uses (the worst case over them), for the lab forms.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lab_ensemble: Option<EnsembleFigures>,
+    /// The lab's specifications the design misses ([`crate::design::verdict::missed_specifications`]:
+    /// |GM| ≥ 6 dB, PM ≥ 40°, Ms ≤ 2, chatter ≤ 0.05 V, ≤ 5 % saturated on the rig, peak |v|
+    /// ≤ 4 V), on the chosen model and the rig; empty: none.
+    pub missed_specifications: Vec<String>,
     /// The constraint that binds the design over the model set (the tightest, with its figure
     /// and limit), or the ones it misses.
     pub binding_constraint: Option<String>,

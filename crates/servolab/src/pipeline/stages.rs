@@ -3,7 +3,7 @@
 //! the lab evaluation.
 
 use crate::controller::{Controller, ControllerKind};
-use crate::design::analytic::{AnalyticDesign, design};
+use crate::design::analytic::{AnalyticDesign, design, p_at_natural_frequency};
 use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
 use crate::design::evaluate::evaluate_design;
 use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
@@ -12,7 +12,8 @@ use crate::design::tune::{Constraints, Robustness, TuneOptions, TuneResult, scor
 use crate::error::{Error, Result};
 use crate::export::controller_files::DesignMethod;
 use crate::feedback::Loop;
-use crate::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
+use crate::lab::ensemble::{EnsembleFigures, EnsembleSpec, evaluate_on_ensemble};
+use crate::lab::evaluate::EvaluationOptions;
 use crate::lab::rig::RigParameters;
 use crate::lti::{Discrete, TransferFunction};
 use crate::pipeline::{DesignFailure, DesignOutcome, LabRig, Progress, RunConfig, TuningSummary};
@@ -82,6 +83,9 @@ pub struct DesignStage {
     pub designs: Vec<DesignOutcome>,
     /// Tuned forms the tuner could not satisfy.
     pub failures: Vec<DesignFailure>,
+    /// The brief's counter-examples beside the designs: P at the target's ωn (when P is a
+    /// configured form), whose damping P cannot choose.
+    pub counter_examples: Vec<DesignOutcome>,
 }
 
 /// Pole placement for every configured form, then tuning of the tuned forms smallest first (so
@@ -116,6 +120,7 @@ pub fn design_stage(
     let mut stage = DesignStage {
         designs: Vec::new(),
         failures: Vec::new(),
+        counter_examples: Vec::new(),
     };
     for outcome in placed {
         let kind = outcome.kind;
@@ -138,6 +143,23 @@ pub fn design_stage(
         )?);
     }
     mark_submitted(&mut stage.designs);
+    if config.design.forms.contains(&ControllerKind::P) {
+        let wn = inputs.target.natural_frequency_rad_s;
+        match p_at_natural_frequency(inputs.plant, wn) {
+            Ok(a) => {
+                let mut p = outcome_of_analytic(inputs, &a)?;
+                p.choice =
+                    "a counter-example: P at the target's ωn, whose damping P cannot choose".into();
+                stage.counter_examples.push(p);
+            }
+            Err(e @ Error::DesignFailed { .. }) => stage.failures.push(DesignFailure {
+                kind: ControllerKind::P,
+                method: DesignMethod::PolePlacement,
+                reason: format!("the counter-example P at the target's ωn: {e}"),
+            }),
+            Err(e) => return Err(e),
+        }
+    }
     Ok(stage)
 }
 
@@ -205,10 +227,11 @@ pub fn lab_rig(
     }
 }
 
-/// Every design run on `rig` over `reference`.
+/// Every design run on `rig` over `reference`; the lab forms also on the varied rigs of
+/// `[lab.ensemble]` (in parallel), whose figures the choice of the submitted design uses.
 ///
 /// # Errors
-/// A rig whose sample time is not the designs'; a rig evaluation that fails.
+/// A rig whose sample time is not the designs'; a rig evaluation that fails; a bad ensemble.
 pub fn lab_stage(
     config: &RunConfig,
     rig: &RigParameters,
@@ -219,9 +242,24 @@ pub fn lab_stage(
         command_limit_v: config.design.command_limit_v,
         travel_limit_counts: config.lab.travel_limit_counts,
     };
-    for d in designs {
-        let controller = d.predicted.sampled_controller();
-        d.lab = Some(evaluate_on_rig(rig, &controller, reference, &options)?);
+    let ensemble = config.lab.ensemble;
+    let lab_rig_alone = EnsembleSpec {
+        count: 0,
+        ..ensemble
+    };
+    for (spec, lab_forms) in [(ensemble, true), (lab_rig_alone, false)] {
+        let chosen: Vec<usize> = (0..designs.len())
+            .filter(|&i| is_lab_form(designs[i].kind) == lab_forms)
+            .collect();
+        let controllers: Vec<_> = chosen
+            .iter()
+            .map(|&i| designs[i].predicted.sampled_controller())
+            .collect();
+        let runs = evaluate_on_ensemble(rig, &spec, &controllers, reference, &options)?;
+        for (&i, (lab, figures)) in chosen.iter().zip(runs) {
+            designs[i].lab = Some(lab);
+            designs[i].ensemble = Some(figures);
+        }
     }
     Ok(())
 }
@@ -310,6 +348,7 @@ fn outcome_of_analytic(inputs: &DesignInputs<'_>, a: &AnalyticDesign) -> Result<
         analytic: Some(a.clone()),
         tuning: None,
         lab: None,
+        ensemble: None,
         submitted: false,
         score: None,
         choice: String::new(),
@@ -348,6 +387,7 @@ fn outcome_of_tuned(inputs: &DesignInputs<'_>, tuned: &TuneResult) -> Result<Des
             best_score: tuned.best_score.clone(),
         }),
         lab: None,
+        ensemble: None,
         submitted: false,
         score: None,
         choice: String::new(),
@@ -395,55 +435,84 @@ fn mark_submitted(designs: &mut [DesignOutcome]) {
 /// Largest share of saturated samples on the rig for a design to be submitted.
 pub const MAX_LAB_SATURATED_FRACTION: f64 = 0.05;
 
-/// Why `d` cannot be submitted on its rig run (`None`: it can): a missed specification over
-/// the model set, a saturated command, the bumpers.
+/// Why `d` cannot be submitted on its rig runs (`None`: it can): a missed specification over
+/// the model set, a command saturated on over 5 % of the samples or the bumpers hit on any rig
+/// of the ensemble (the first such rig named).
 fn rig_rejection(d: &DesignOutcome, c: &Constraints) -> Option<String> {
-    let lab = d.lab.as_ref()?;
+    let e = d.ensemble.as_ref()?;
     if let Some(b) = binding_constraint(d, c).filter(|b| b.starts_with("misses")) {
         return Some(b);
     }
-    if lab.metrics.saturated_fraction > MAX_LAB_SATURATED_FRACTION {
+    if let Some(i) = (0..e.saturated_fraction.len())
+        .find(|&i| e.saturated_fraction[i] > MAX_LAB_SATURATED_FRACTION)
+    {
         return Some(format!(
-            "saturates {:.1} % of samples on the rig (limit 5 %)",
-            100.0 * lab.metrics.saturated_fraction
+            "saturates {:.1} % of samples on {} (limit 5 %)",
+            100.0 * e.saturated_fraction[i],
+            e.rig_name(i)
         ));
     }
-    lab.travel
-        .exceeded
-        .then(|| "the beam hit the bumpers on the rig".to_string())
+    let bumped = e.hit_bumpers.iter().position(|&b| b)?;
+    Some(format!("hits the bumpers on {}", e.rig_name(bumped)))
 }
 
-/// The submitted design of each lab form chosen on the rig: of its placed and tuned designs,
-/// the one with the lowest rig RMS among those that meet every specification over the model
-/// set and on the rig (not saturated over 5 %, off the bumpers); each design's [`DesignOutcome::choice`] says why.
+/// The ensemble in words: "the 5 rigs (the lab rig and 4 varied by up to ±20 %)".
+fn ensemble_words(e: &EnsembleFigures) -> String {
+    match e.seeds.len() {
+        0 => "the lab rig".into(),
+        n => format!(
+            "the {} rigs (the lab rig and {n} varied by up to ±{} %)",
+            n + 1,
+            100.0 * e.variation_fraction
+        ),
+    }
+}
+
+/// The submitted design of each lab form chosen on the rigs: of its placed and tuned designs,
+/// the one with the lowest worst-case RMS over the lab rig and its varied rigs
+/// ([`EnsembleFigures::worst_rms_error_counts`]) among those that meet every specification over
+/// the model set and on every rig (not saturated over 5 %, off the bumpers); when none does,
+/// the tuned design stays, its misses named. Each design's [`DesignOutcome::choice`] says why.
 pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
     for kind in ControllerKind::ALL.into_iter().filter(|k| is_lab_form(*k)) {
-        let rms = |d: &DesignOutcome| d.lab.as_ref().map(|l| l.metrics.rms_error_counts);
+        let worst = |d: &DesignOutcome| d.ensemble.as_ref().map(|e| e.worst_rms_error_counts);
         let best = designs
             .iter()
             .enumerate()
             .filter(|(_, d)| d.kind == kind && rig_rejection(d, c).is_none())
-            .filter_map(|(i, d)| Some((i, rms(d)?)))
+            .filter_map(|(i, d)| Some((i, worst(d)?)))
             .min_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((chosen, chosen_rms)) = best else {
-            continue; // nothing eligible: the tuned design stays, with its misses flagged
-        };
         for (i, d) in designs
             .iter_mut()
             .enumerate()
             .filter(|(_, d)| d.kind == kind)
         {
-            d.submitted = i == chosen;
-            let own = rms(d).unwrap_or(f64::NAN);
-            d.choice = match rig_rejection(d, c) {
-                _ if i == chosen => format!(
-                    "submitted: the lowest rig RMS of its form ({own:.2} counts) among the \
-                     designs that meet every specification"
+            let Some(e) = &d.ensemble else {
+                continue; // not run on a rig: the choice before the rig stands
+            };
+            let own = format!(
+                "worst-case RMS {:.2} counts over {}, {:.2} on the lab rig",
+                e.worst_rms_error_counts,
+                ensemble_words(e),
+                e.rms_error_counts[0]
+            );
+            let why = rig_rejection(d, c);
+            if let Some((chosen, _)) = best {
+                d.submitted = i == chosen;
+            }
+            d.choice = match (why, best) {
+                (_, Some((chosen, _))) if i == chosen => format!(
+                    "submitted: the lowest worst-case rig RMS of its form among the designs \
+                     that meet every specification ({own})"
                 ),
-                Some(why) => format!("not submitted: {why} (rig RMS {own:.2} counts)"),
-                None => format!(
-                    "not submitted: rig RMS {own:.2} counts, above the submitted design's \
-                     {chosen_rms:.2}"
+                (Some(why), None) if d.submitted => format!(
+                    "submitted although it {why}: no design of its form meets every \
+                     specification, so the tuned one stays ({own})"
+                ),
+                (Some(why), _) => format!("not submitted: it {why} ({own})"),
+                (None, best) => format!(
+                    "not submitted: {own}, above the submitted design's worst case {:.2}",
+                    best.map_or(f64::NAN, |b| b.1)
                 ),
             };
         }

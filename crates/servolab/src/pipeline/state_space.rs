@@ -348,6 +348,14 @@ pub fn summary_row(d: &StateSpaceOutcome) -> super::SummaryRow {
             .as_ref()
             .and_then(|l| hold_error_counts(&l.samples, super::HOLD_S)),
         lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
+        lab_ensemble: None,
+        missed_specifications: crate::design::verdict::missed_specifications(
+            &crate::design::verdict::SpecFigures {
+                saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
+                peak_command_v: Some(p.peak_command_v),
+                ..Default::default()
+            },
+        ),
         binding_constraint: None,
         sensitivity_peak: None,
         hold_error_predicted_counts: None,
