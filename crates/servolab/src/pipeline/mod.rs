@@ -26,8 +26,10 @@
 //! 5. **Lab**: every design on the virtual rig ([`crate::lab`]): the *measured* RMS. Only this
 //!    stage and the data stage see the rig; identification and design see data and models.
 //!
-//! The submitted controller of each form (the tuned design when there is one, else the
-//! pole-placement design) is written as `<initials><type>.m`.
+//! The submitted controller of each form is written as `<initials><type>.m`: after the lab
+//! stage, the placed or tuned design with the lowest worst-case RMS over the lab rig and its
+//! varied rigs among those meeting every specification ([`stages::choose_on_rig`]); without a
+//! rig, the tuned design when there is one, else the pole-placement design.
 //!
 //! Same configuration, same results: every stage is deterministic, and nothing time- or
 //! machine-dependent enters the results.
