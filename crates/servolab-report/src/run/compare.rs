@@ -187,6 +187,25 @@ fn largest_departures(r: &RunResult, all: &[Departure<'_>]) -> String {
     )
 }
 
+/// The friction level a still beam's command stays under, as identified: the static
+/// (breakaway) level when the data show breakaway, else the Coulomb level, a lower bound.
+pub(super) fn breakaway_words(r: &RunResult) -> String {
+    let f = &r.identification.friction;
+    match (f.static_v, f.coulomb_v) {
+        (Some(s), _) => format!(
+            "below the {} V that breaks the friction away",
+            format::number(s, 3)
+        ),
+        (None, Some(c)) => format!(
+            "below the identified Coulomb friction of {} V (the breakaway level is above it)",
+            format::number(c, 3)
+        ),
+        (None, None) => {
+            "too small to break the friction away (the model has no friction term)".into()
+        }
+    }
+}
+
 /// What a design's rig run shows that its prediction does not: a beam that never moves, a
 /// saturated command, or neither.
 pub(super) fn cause(r: &RunResult, d: &DesignOutcome) -> String {
@@ -196,9 +215,9 @@ pub(super) fn cause(r: &RunResult, d: &DesignOutcome) -> String {
     let m = &lab.metrics;
     if verdict::beam_never_moves(m, &r.trajectory.position_counts) {
         format!(
-            "the beam never moves, its command peaking at {} V, below the {} V that breaks the friction away",
+            "the beam never moves, its command peaking at {} V, {}",
             format::number(m.peak_command_v, 3),
-            format::optional(r.identification.friction.static_v, 3)
+            breakaway_words(r)
         )
     } else if m.saturated_fraction > servolab::pipeline::stages::MAX_LAB_SATURATED_FRACTION {
         format!(

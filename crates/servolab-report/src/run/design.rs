@@ -242,11 +242,11 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
     if servolab::design::verdict::beam_never_moves(m, &r.trajectory.position_counts) {
         out.push_str(&format!(
             " On the {} the beam never moves: the RMS error {} counts is the reference's own, \
-             because the command peaks at {} V, below the {} V that breaks the friction away.",
+             because the command peaks at {} V, {}.",
             lab_label(r),
             format::number(m.rms_error_counts, 4),
             format::number(m.peak_command_v, 3),
-            format::optional(r.identification.friction.static_v, 3)
+            super::compare::breakaway_words(r)
         ));
         return out;
     }
