@@ -46,8 +46,9 @@ pub struct EnsembleSpec {
 }
 
 impl Default for EnsembleSpec {
-    /// Four rigs varied by up to ±20 % (seeds 1000 … 1003, apart from the seeds a user gives
-    /// `--vary` runs): with the lab rig, five benches, about 15 ms of a run on two cores.
+    /// Four rigs varied by up to ±20 % (seeds 1000 … 1003, apart from the small seeds a user
+    /// gives `--vary` runs): with the lab rig, five benches; 32 rig runs for the eight placed
+    /// and tuned lab designs, in parallel.
     fn default() -> Self {
         EnsembleSpec {
             count: 4,

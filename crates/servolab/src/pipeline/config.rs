@@ -245,6 +245,42 @@ impl Default for LabConfig {
 /// The most varied rigs `[lab.ensemble] count` accepts.
 pub const MAX_ENSEMBLE_RIGS: usize = 64;
 
+impl LabConfig {
+    /// Checks the bumpers' travel and the ensemble's count and variation.
+    fn check(&self) -> Result<()> {
+        let bad = |name: &str, value: f64, expected: &str| {
+            Err(Error::OutOfRange {
+                name: name.into(),
+                value,
+                expected: expected.into(),
+            })
+        };
+        if !(self.travel_limit_counts.is_finite() && self.travel_limit_counts > 0.0) {
+            return bad(
+                "lab.travel_limit_counts",
+                self.travel_limit_counts,
+                "a finite number of counts above 0",
+            );
+        }
+        let e = &self.ensemble;
+        if !(0.0..=crate::lab::rig::MAX_VARIATION).contains(&e.variation_fraction) {
+            return bad(
+                "lab.ensemble.variation_fraction",
+                e.variation_fraction,
+                "a fraction from 0 to 0.5",
+            );
+        }
+        if e.count > MAX_ENSEMBLE_RIGS {
+            return bad(
+                "lab.ensemble.count",
+                e.count as f64,
+                "at most 64 varied rigs (each adds one rig run per lab design)",
+            );
+        }
+        Ok(())
+    }
+}
+
 /// When the designs are evaluated on the virtual rig.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -400,29 +436,7 @@ impl RunConfig {
                 "a finite voltage above 0",
             );
         }
-        if !(self.lab.travel_limit_counts.is_finite() && self.lab.travel_limit_counts > 0.0) {
-            return bad(
-                "lab.travel_limit_counts",
-                self.lab.travel_limit_counts,
-                "a finite number of counts above 0",
-            );
-        }
-        let e = &self.lab.ensemble;
-        if !(0.0..=crate::lab::rig::MAX_VARIATION).contains(&e.variation_fraction) {
-            return bad(
-                "lab.ensemble.variation_fraction",
-                e.variation_fraction,
-                "a fraction from 0 to 0.5",
-            );
-        }
-        if e.count > MAX_ENSEMBLE_RIGS {
-            return bad(
-                "lab.ensemble.count",
-                e.count as f64,
-                "at most 64 varied rigs (each costs about 0.5 ms per design on one core)",
-            );
-        }
-        Ok(())
+        self.lab.check()
     }
 }
 
