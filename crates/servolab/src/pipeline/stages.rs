@@ -152,11 +152,17 @@ pub fn design_stage(
                     "a counter-example: P at the target's ωn, whose damping P cannot choose".into();
                 stage.counter_examples.push(p);
             }
-            Err(e @ Error::DesignFailed { .. }) => stage.failures.push(DesignFailure {
-                kind: ControllerKind::P,
-                method: DesignMethod::PolePlacement,
-                reason: format!("the counter-example P at the target's ωn: {e}"),
-            }),
+            Err(e @ Error::DesignFailed { .. }) => {
+                // Said beside the placed P (failures are the tuners').
+                let placed = stage
+                    .designs
+                    .iter_mut()
+                    .find(|d| d.kind == ControllerKind::P);
+                if let Some(d) = placed {
+                    d.choice
+                        .push_str(&format!("; P at the target's ωn cannot be made: {e}"));
+                }
+            }
             Err(e) => return Err(e),
         }
     }
