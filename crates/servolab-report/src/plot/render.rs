@@ -443,7 +443,6 @@ pub fn axis_transform(plot: &Plot) -> Result<AxisTransform> {
     })
 }
 
-
 fn draw_series<X, Y>(
     chart: &mut Chart<'_, '_, X, Y>,
     plot: &Plot,

@@ -16,6 +16,7 @@
 
 mod compare;
 pub(crate) mod design;
+mod hold;
 mod identification;
 mod state_space;
 pub(crate) mod summary;

@@ -77,7 +77,11 @@ impl SpecLimits {
     pub fn from_constraints(c: &Constraints) -> Self {
         SpecLimits {
             min_gain_margin_db: c.min_gain_margin_db,
-            min_phase_margin_deg: c.min_phase_margin_deg,
+            // The lab's specification PM ≥ 40°, above the tuners' 30° constraint:
+            // a design the tuner accepts at PM 30–40° is flagged, not hidden.
+            min_phase_margin_deg: c
+                .min_phase_margin_deg
+                .max(crate::design::verdict::SPEC_MIN_PHASE_MARGIN_DEG),
             max_sensitivity_peak: c.max_sensitivity_peak,
             max_chatter_v: c.max_chatter_v,
             max_peak_command_v: c.max_peak_command_v,
