@@ -2,7 +2,7 @@
 //! is raised by a real controller that misses it, beside the figure it concerns and in
 //! `--json`, and not by one that meets it.
 //!
-//! The limits are the defaults of the tuners' constraints (GM ≥ 6 dB, PM ≥ 30°, Ms ≤ 2, chatter
+//! The limits are the defaults of the tuners' constraints (GM ≥ 6 dB, PM ≥ 40° (the lab's, above the tuners' 30°), Ms ≤ 2, chatter
 //! ≤ 0.05 V, peak |v| ≤ the 4 V command limit) and at most 5 % of samples saturated. Each flag's
 //! figure is checked against the figure the same command prints beside it, the GM also against
 //! `servolab margins` (another path through the library), and the still beam's RMS against the
@@ -98,7 +98,7 @@ fn simulate_flags_the_margins_ms_and_chatter_of_a_hot_lead_and_not_of_the_defaul
     );
     for (spec, figure, limit) in [
         ("gain_margin", "gain_margin_db", 6.0),
-        ("phase_margin", "phase_margin_deg", 30.0),
+        ("phase_margin", "phase_margin_deg", 40.0),
         ("sensitivity_peak", "sensitivity_peak", 2.0),
         ("chatter", "chatter_v", 0.05),
     ] {
@@ -118,7 +118,7 @@ fn simulate_flags_the_margins_ms_and_chatter_of_a_hot_lead_and_not_of_the_defaul
     let text = run_ok(&hot);
     for (label, flag) in [
         ("GM ", "✗ MISSED: GM 2.55 dB < 6 dB"),
-        ("PM ", "✗ MISSED: PM 11.8° < 30°"),
+        ("PM ", "✗ MISSED: PM 11.8° < 40°"),
         ("Ms ", "✗ MISSED: Ms 6.18 > 2"),
         ("chatter ", "✗ MISSED: chatter 0.0546 V > 0.05 V"),
     ] {

@@ -163,12 +163,12 @@ fn loop_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
         push_miss(
             out,
             format!(
-                "PM {}° < {}° (the lab's specification; the tuners' limit is {}°)",
+                "PM {}° < {}°",
                 format::number(pm.phase_margin_deg, 3),
-                format::number(spec, 3),
-                format::number(c.min_phase_margin_deg, 3)
+                format::number(spec, 3)
             ),
-            "set [design.constraints] min_phase_margin_deg = 40 to tune for it, at a higher RMS on the rig",
+            "the lab asks PM ≥ 40° and the tuners are held to 30°: set [design.constraints] \
+             min_phase_margin_deg = 40 to tune for it, and compare the lab RMS",
         );
     }
 }
@@ -318,9 +318,14 @@ pub(super) fn section(r: &RunResult) -> Section {
             header: header.iter().map(|h| h.to_string()).collect(),
             rows,
             caption: format!(
-                "The submitted controller of each lab form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}°, Ms ≤ {}, chatter ≤ {} V, at most 5 % of samples saturated on the rig.",
+                "The submitted controller of each lab form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}° (the tuners are held to {}°), Ms ≤ {}, chatter ≤ {} V, at most 5 % of samples saturated on the rig.",
                 format::number(c.max_peak_command_v, 3),
                 format::number(c.min_gain_margin_db, 3),
+                format::number(
+                    c.min_phase_margin_deg
+                        .max(servolab::design::verdict::SPEC_MIN_PHASE_MARGIN_DEG),
+                    3
+                ),
                 format::number(c.min_phase_margin_deg, 3),
                 format::number(c.max_sensitivity_peak, 3),
                 format::number(c.max_chatter_v, 3)
@@ -387,19 +392,20 @@ fn hand_in(r: &RunResult, submitted: &[&DesignOutcome]) -> String {
 /// One item per missed specification, then the designs that could not be made; when nothing is
 /// missed, the best design on the rig (or predicted).
 fn next_steps(r: &RunResult, submitted: &[&DesignOutcome]) -> Vec<String> {
-    let mut items: Vec<String> = submitted
-        .iter()
-        .flat_map(|d| {
-            misses(r, d).into_iter().map(move |m| {
-                format!(
-                    "Next for {} ({}): {} — {}.",
-                    d.kind,
-                    d.method.name(),
-                    m.what,
-                    m.advice
-                )
-            })
-        })
+    // One item per advice, naming every design and figure it is for, in the designs' order.
+    let mut grouped: Vec<(String, Vec<String>)> = Vec::new();
+    for d in submitted {
+        for m in misses(r, d) {
+            let who = format!("{} ({}): {}", d.kind, d.method.name(), m.what);
+            match grouped.iter_mut().find(|(advice, _)| *advice == m.advice) {
+                Some((_, whom)) => whom.push(who),
+                None => grouped.push((m.advice.to_string(), vec![who])),
+            }
+        }
+    }
+    let mut items: Vec<String> = grouped
+        .into_iter()
+        .map(|(advice, whom)| format!("Next for {} — {}.", whom.join("; "), advice))
         .collect();
     for f in &r.failures {
         items.push(format!(

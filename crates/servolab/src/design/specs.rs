@@ -3,7 +3,9 @@
 //!
 //! Each specification compares one figure with one limit, and the limits are the pipeline's:
 //! the margins, Ms, chatter and peak |v| are the tuners' [`Constraints`] (the `[design]`
-//! configuration's, whose defaults follow the brief: [`crate::brief::COMMAND_LIMIT_V`]), the
+//! configuration's, whose defaults follow the brief: [`crate::brief::COMMAND_LIMIT_V`]), except
+//! that PM is held to at least the lab's 40° ([`super::verdict::SPEC_MIN_PHASE_MARGIN_DEG`])
+//! where the tuners allow 30°, so a tuned design between the two is flagged; the
 //! saturation limit is [`MAX_SATURATED_FRACTION`] and a beam that never moves is the RMS error
 //! within [`NEVER_MOVES_TOLERANCE`](super::verdict::NEVER_MOVES_TOLERANCE) of the reference's own RMS ([`super::verdict`]).
 //!
@@ -20,7 +22,7 @@
 //! };
 //! let missed = missed_specs(&figures, &SpecLimits::default());
 //! assert_eq!(missed.len(), 1);
-//! assert_eq!((missed[0].spec, missed[0].value, missed[0].limit), (Spec::PhaseMargin, 25.0, 30.0));
+//! assert_eq!((missed[0].spec, missed[0].value, missed[0].limit), (Spec::PhaseMargin, 25.0, 40.0));
 //! ```
 
 use serde::Serialize;
@@ -91,8 +93,8 @@ impl SpecLimits {
 }
 
 impl Default for SpecLimits {
-    /// The limits of the default [`Constraints`]: GM ≥ 6 dB, PM ≥ 30°, Ms ≤ 2, chatter ≤ 0.05 V,
-    /// peak |v| ≤ 4 V, at most 5 % saturated.
+    /// The limits of the default [`Constraints`]: GM ≥ 6 dB, PM ≥ 40° (the lab's; the tuners
+    /// allow 30°), Ms ≤ 2, chatter ≤ 0.05 V, peak |v| ≤ 4 V, at most 5 % saturated.
     fn default() -> Self {
         SpecLimits::from_constraints(&Constraints::default())
     }
