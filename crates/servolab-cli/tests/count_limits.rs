@@ -100,16 +100,16 @@ fn identify_at_its_largest_order_and_sample_range() {
     assert_eq!(out.status.code(), Some(2));
 }
 
-/// The tuner's global stage is drawn and kept in bounded chunks: 2²³ candidates (the limit) of
-/// the cheapest form, with the Latin hypercube, the one sampling drawn whole (8 bytes per
-/// candidate and parameter), stay far under 1 GB (it was 5.6 GB for 10⁸ grid points).
+/// The tuner's global stage is drawn and kept in bounded chunks: 2²³ candidates (the limit) of a
+/// PD, with the Latin hypercube, the one sampling drawn whole (8 bytes per candidate and
+/// parameter), stay far under 1 GB (it was 5.6 GB for 10⁸ grid points; about 0.2 GB now).
 #[test]
 fn tuner_at_its_largest_candidate_count() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     at_the_limit(&[
         "design",
-        "p",
+        "pd",
         "--tune",
         "--candidates",
         "8388608",

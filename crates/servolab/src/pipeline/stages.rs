@@ -91,8 +91,9 @@ pub struct DesignStage {
     pub counter_examples: Vec<DesignOutcome>,
 }
 
-/// Pole placement for every configured form, then the tuned forms ([`tune_forms`]), then the
-/// submitted design of each form marked.
+/// Pole placement for every configured form, then the tuned forms (every form's global stage at
+/// once, then the refinements in waves, each form after the forms it contains: PD; lead and PID;
+/// PIDlead), then the submitted design of each form marked.
 ///
 /// # Errors
 /// A design that fails for another reason than an infeasible tuning.
@@ -602,8 +603,8 @@ pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
             }
             d.choice = match (why, best) {
                 (_, Some((chosen, _))) if i == chosen => format!(
-                    "submitted: the lowest worst-case rig RMS of its form among the designs \
-                     that meet every specification ({own})"
+                    "submitted: the lowest worst-case lab RMS over the rigs of its form among \
+                     the designs that meet every specification ({own})"
                 ),
                 (Some(why), None) if d.submitted => format!(
                     "submitted although it {why}: no design of its form meets every \
