@@ -155,21 +155,7 @@ fn grade(
     let rig_time_base = servolab::lti::Discrete::new(rig.timing.sample_time_s)?;
     let sampled = match super::simulate::controller_from_file(path, rig_time_base, "the rig") {
         Ok(sampled) => sampled,
-        Err(e) => {
-            return Ok(Grade {
-                file: name,
-                kind: file.controller.kind().to_string(),
-                controller: Some(file.controller),
-                predicted_rms_error_counts: file.predicted_rms_error_counts,
-                lab_rms_error_counts: None,
-                peak_command_v: None,
-                saturated_fraction: None,
-                hit_bumpers: None,
-                verdict: format!("refused: {e:#}"),
-                missed_specs: Vec::new(),
-                missed_words: Vec::new(),
-            });
-        }
+        Err(e) => return Ok(refused(name, &file, &e)),
     };
     let lab = evaluate_on_rig(rig, &sampled, reference, options)
         .with_context(|| format!("cannot evaluate {name} on the rig"))?;
@@ -202,6 +188,24 @@ fn grade(
     } else {
         &missed
     }))
+}
+
+/// The grade of a file that was read but cannot run on the rig (e.g. its sample time is not the
+/// rig's).
+fn refused(name: String, file: &MFile, e: &anyhow::Error) -> Grade {
+    Grade {
+        file: name,
+        kind: file.controller.kind().to_string(),
+        controller: Some(file.controller),
+        predicted_rms_error_counts: file.predicted_rms_error_counts,
+        lab_rms_error_counts: None,
+        peak_command_v: None,
+        saturated_fraction: None,
+        hit_bumpers: None,
+        verdict: format!("refused: {e:#}"),
+        missed_specs: Vec::new(),
+        missed_words: Vec::new(),
+    }
 }
 
 /// The verdict of the module doc, for a file that was read and run.

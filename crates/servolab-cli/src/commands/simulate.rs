@@ -86,12 +86,18 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         show::write_predicted(&mut out, predicted)?;
     }
     out.flush()?;
-    if let Outcome::Diverged { at_sample } = run.outcome {
+    refuse_unstable(run.outcome, stability, plant.sample_time_s())
+}
+
+/// The error (after the figures are printed) of a loop that diverged or whose linear closed loop
+/// is unstable.
+fn refuse_unstable(outcome: Outcome, stability: LinearStability, sample_time_s: f64) -> Result<()> {
+    if let Outcome::Diverged { at_sample } = outcome {
         bail!(
             "the loop diverged at sample {at_sample} (t = {:.2} s): the closed loop is unstable \
              with this controller; lower the gain or move the controller's zero and pole \
              (see `servolab margins`)",
-            at_sample as f64 * plant.sample_time_s()
+            at_sample as f64 * sample_time_s
         );
     }
     if !stability.closed_loop_stable {
