@@ -119,9 +119,18 @@ pub(crate) fn minimize_simulation_error(
                 theta = trial;
                 cost = new_cost;
                 mu = (mu / 3.0).max(1e-12);
-                let (r_new, j_new) = problem
-                    .evaluate(&theta, true)
-                    .expect("an accepted point simulates");
+                // The point simulated without its Jacobian; a finite-difference step beside it
+                // can still overflow (a model at the edge of stability).
+                let Some((r_new, j_new)) = problem.evaluate(&theta, true) else {
+                    return Err(Error::Numerical {
+                        operation: "output-error refinement".into(),
+                        reason: format!(
+                            "the model's simulation overflows beside an accepted step from {} \
+                             (it is at the edge of stability); use the ARX fit, or a lower order",
+                            start.label()
+                        ),
+                    });
+                };
                 r = r_new;
                 j = j_new;
                 if decrease <= options.relative_tolerance * cost {
