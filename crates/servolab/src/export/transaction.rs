@@ -13,7 +13,9 @@
 //!    temporaries of older versions (`.<file>.tmp-<pid>`) are left out, which cleans them, and
 //!    so is everything in the folders the outputs own ([`OutputTransaction::replacing_folder`]:
 //!    a run that writes fewer figures leaves none of the old ones);
-//! 3. writes every output into the staging folder and flushes each to disk;
+//! 3. writes every output into the staging folder, then flushes them all to disk together (from
+//!    several threads: the file system commits concurrent flushes in one journal transaction, so
+//!    a hundred files cost about one flush, not a hundred);
 //! 4. swaps the staging folder and the target in one step (Linux `renameat2` with
 //!    `RENAME_EXCHANGE`), and removes the old folder, now in the staging place.
 //!
@@ -63,6 +65,8 @@ pub struct OutputTransaction {
 pub(crate) enum Step {
     /// Before the i-th output is written into the staging folder.
     Write(usize),
+    /// After every output is written, before they are flushed to disk.
+    Flush,
     /// Before the swap.
     Swap,
 }
@@ -160,8 +164,11 @@ impl OutputTransaction {
         for (index, (relative, bytes)) in files.iter().enumerate() {
             let path = self.staging.join(relative);
             hook(Step::Write(index)).map_err(|e| io_error(&path, e))?;
-            write_synced(&path, bytes).map_err(|e| io_error(&path, e))?;
+            write_unsynced(&path, bytes).map_err(|e| io_error(&path, e))?;
         }
+        hook(Step::Flush).map_err(|e| io_error(&self.staging, e))?;
+        let staged: Vec<PathBuf> = files.iter().map(|(r, _)| self.staging.join(r)).collect();
+        flush_all(&staged)?;
         hook(Step::Swap).map_err(|e| io_error(&self.target, e))?;
         self.swap()?;
         let _ = fs::remove_dir_all(&self.staging);
@@ -401,13 +408,44 @@ fn is_stale_temporary(name: &str) -> bool {
         )
 }
 
-fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+fn write_unsynced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if let Some(parent) = path.parent() {
         fs::create_dir_all(parent)?;
     }
-    let mut file = fs::File::create(path)?;
-    file.write_all(bytes)?;
-    file.sync_all()
+    fs::File::create(path)?.write_all(bytes)
+}
+
+/// Threads that flush the staged files: a flush waits on the disk, not on a core, so more threads
+/// than cores pay; eight let the file system gather them into a few journal commits.
+const FLUSH_THREADS: usize = 8;
+
+/// Flushes every file to disk, from [`FLUSH_THREADS`] threads taking files in turn; the first
+/// failure (in file order) is the error.
+fn flush_all(paths: &[PathBuf]) -> Result<()> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failures = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..FLUSH_THREADS.min(paths.len()) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(path) = paths.get(i) else { break };
+                    if let Err(e) = fs::File::open(path).and_then(|f| f.sync_all()) {
+                        failures
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .push((i, e));
+                    }
+                }
+            });
+        }
+    });
+    let mut failures = failures.into_inner().unwrap_or_else(|p| p.into_inner());
+    failures.sort_by_key(|(i, _)| *i);
+    match failures.into_iter().next() {
+        Some((i, e)) => Err(io_error(&paths[i], e)),
+        None => Ok(()),
+    }
 }
 
 #[cfg(test)]
@@ -478,7 +516,7 @@ mod tests {
         fs::write(target.join("notes.txt"), b"mine").unwrap();
         fs::write(target.join("designs/.x.json.tmp-123"), b"stale").unwrap();
         let before = snapshot(&place);
-        let steps = (0..4).map(Step::Write).chain([Step::Swap]);
+        let steps = (0..4).map(Step::Write).chain([Step::Flush, Step::Swap]);
         for step in steps {
             let err = commit(&target, &outputs(b" new"), Some(step)).unwrap_err();
             assert!(err.to_string().contains("injected failure"), "{err}");
