@@ -32,15 +32,24 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
             ""
         }
     ))];
-    for (i, d) in r.designs.iter().enumerate() {
-        blocks.push(design_block(r, i, d, figures)?);
-    }
+    // Each design's part is drawn on its own thread; the figures keep the page's order.
+    let numbered: Vec<(usize, &DesignOutcome)> = r
+        .designs
+        .iter()
+        .chain(&r.counter_examples)
+        .enumerate()
+        .collect();
+    let mut parts = figures.side_by_side(
+        &numbered,
+        |&(i, d), f| design_block(r, i, d, f),
+        std::slice::from_mut,
+    )?;
+    let counter_examples = parts.split_off(r.designs.len());
+    blocks.extend(parts);
     if let Some(words) = counter_example_words(r) {
         blocks.push(Block::Paragraph(words));
     }
-    for (i, d) in r.counter_examples.iter().enumerate() {
-        blocks.push(design_block(r, r.designs.len() + i, d, figures)?);
-    }
+    blocks.extend(counter_examples);
     Ok(Section::new("designs", "The designs", blocks))
 }
 

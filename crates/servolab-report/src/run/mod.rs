@@ -27,7 +27,7 @@ use std::path::PathBuf;
 use servolab::pipeline::{LabRig, OutputFile, RunResult};
 
 use crate::error::Result;
-use crate::html::{Block, Document, Figure};
+use crate::html::{Block, Document, Figure, Section};
 use crate::plot::{Plot, render_panels};
 
 /// The folder of the figure files, which a run writes as a whole (a re-run with fewer figures
@@ -64,31 +64,100 @@ pub fn render_run(r: &RunResult) -> Result<RunReport> {
     let mut doc = Document::new("servolab report: digital control of the DC-motor servo");
     doc.lead = summary::lead(r);
     doc.summary = Some(summary::section(r));
-    doc.sections
-        .push(identification::data_section(r, &mut figures)?);
-    doc.sections
-        .push(identification::selection_section(r, &mut figures)?);
-    doc.sections
-        .push(identification::validation_section(r, &mut figures)?);
-    doc.sections.push(identification::model_section(r));
-    doc.sections.push(trajectory::section(r, &mut figures)?);
-    doc.sections.push(design::section(r, &mut figures)?);
-    doc.sections.push(state_space::section(r, &mut figures)?);
-    doc.sections.push(compare::section(r, &mut figures)?);
+    type Part = fn(&RunResult, &mut Figures) -> Result<Section>;
+    let parts: [Part; 8] = [
+        identification::data_section,
+        identification::selection_section,
+        identification::validation_section,
+        |r, _| Ok(identification::model_section(r)),
+        trajectory::section,
+        design::section,
+        state_space::section,
+        compare::section,
+    ];
+    doc.sections = figures.side_by_side(&parts, |part, f| part(r, f), |s| &mut s.blocks)?;
     Ok(RunReport {
         html: doc.render(),
-        figures: figures.files,
+        figures: figures.into_files(),
     })
 }
 
 /// Numbers the figures and collects their files.
 #[derive(Debug, Default)]
 pub(crate) struct Figures {
-    files: Vec<OutputFile>,
+    files: Vec<FigureFile>,
     count: usize,
 }
 
+/// One file of a numbered figure, named when the report is done (parts drawn side by side are
+/// renumbered when they are put in order).
+#[derive(Debug)]
+struct FigureFile {
+    number: usize,
+    slug: String,
+    extension: &'static str,
+    bytes: Vec<u8>,
+}
+
+/// `figures/NN-name`: a figure's files without the extension.
+fn stem(number: usize, slug: &str) -> String {
+    format!("{FIGURES_FOLDER}/{number:02}-{slug}")
+}
+
 impl Figures {
+    /// Builds one part per item on the thread pool, each numbering its figures from 1, and puts
+    /// them in item order as if built one after another: the same page and files, bit for bit,
+    /// as a loop over the items (`blocks` reaches a part's blocks to renumber them). The first
+    /// failing item, in item order, is the error.
+    pub(crate) fn side_by_side<I: Sync, T: Send>(
+        &mut self,
+        items: &[I],
+        build: impl Fn(&I, &mut Figures) -> Result<T> + Sync,
+        blocks: impl Fn(&mut T) -> &mut [Block],
+    ) -> Result<Vec<T>> {
+        use rayon::prelude::*;
+        let parts: Vec<Result<(T, Figures)>> = items
+            .par_iter()
+            .map(|item| {
+                let mut own = Figures::default();
+                build(item, &mut own).map(|part| (part, own))
+            })
+            .collect();
+        let mut out = Vec::with_capacity(parts.len());
+        for part in parts {
+            let (mut part, own) = part?;
+            self.absorb(own, blocks(&mut part));
+            out.push(part);
+        }
+        Ok(out)
+    }
+
+    /// Appends a part's figures after this one's, renumbering the part's blocks to match.
+    fn absorb(&mut self, part: Figures, blocks: &mut [Block]) {
+        let offset = self.count;
+        renumber(blocks, offset);
+        self.files.extend(part.files.into_iter().map(|mut f| {
+            f.number += offset;
+            f
+        }));
+        self.count += part.count;
+    }
+
+    /// The figure files, in figure order.
+    fn into_files(self) -> Vec<OutputFile> {
+        self.files
+            .into_iter()
+            .map(|f| OutputFile {
+                relative_path: PathBuf::from(format!(
+                    "{}.{}",
+                    stem(f.number, &f.slug),
+                    f.extension
+                )),
+                bytes: f.bytes,
+            })
+            .collect()
+    }
+
     /// A numbered figure of `panels`, `columns` to a row; writes `figures/NN-name.svg` and
     /// `.csv`.
     pub(crate) fn plot(
@@ -116,26 +185,47 @@ impl Figures {
         csv: Option<String>,
     ) -> Block {
         self.count += 1;
-        let stem = format!("{FIGURES_FOLDER}/{:02}-{}", self.count, slug(name));
-        self.files.push(OutputFile {
-            relative_path: PathBuf::from(format!("{stem}.svg")),
+        let (number, slug) = (self.count, slug(name));
+        let has_data = csv.is_some();
+        self.files.push(FigureFile {
+            number,
+            slug: slug.clone(),
+            extension: "svg",
             bytes: crate::plot::svg::stack(&panels, columns).into_bytes(),
         });
-        let has_data = csv.is_some();
         if let Some(csv) = csv {
-            self.files.push(OutputFile {
-                relative_path: PathBuf::from(format!("{stem}.csv")),
+            self.files.push(FigureFile {
+                number,
+                slug: slug.clone(),
+                extension: "csv",
                 bytes: csv.into_bytes(),
             });
         }
         Block::Figure(Figure {
             panels,
             columns,
-            number: self.count,
+            number,
             caption: caption.into(),
-            file_stem: stem,
+            file_stem: stem(number, &slug),
             has_data,
         })
+    }
+}
+
+/// Adds `offset` to the number of every figure in `blocks` (in collapsible parts too) and names
+/// its files to match.
+fn renumber(blocks: &mut [Block], offset: usize) {
+    for block in blocks {
+        match block {
+            Block::Figure(f) => {
+                f.number += offset;
+                if let Some((_, slug)) = f.file_stem.split_once('-') {
+                    f.file_stem = stem(f.number, slug);
+                }
+            }
+            Block::Details { blocks, .. } => renumber(blocks, offset),
+            _ => {}
+        }
     }
 }
 
