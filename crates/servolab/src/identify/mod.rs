@@ -92,6 +92,7 @@ pub use validate::{
 };
 
 use num_complex::Complex64;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::data::ExperimentSet;
@@ -453,10 +454,11 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         residual_lags: options.residual_lags,
         keep_traces: options.traces != Traces::Off,
     };
-    let mut models: Vec<IdentifiedModel> = fits
-        .into_iter()
+    let analyzed: Vec<Result<IdentifiedModel>> = fits
+        .into_par_iter()
         .map(|fit| analyze(fit, set, &segments, &validation_names, basis, settings))
-        .collect::<Result<_>>()?;
+        .collect();
+    let mut models = analyzed.into_iter().collect::<Result<Vec<_>>>()?;
     let recommendation = recommend_among(&mut models, options)?;
     if options.traces == Traces::Recommended {
         drop_traces_except(&mut models, &recommendation.label);
@@ -648,25 +650,40 @@ fn fit_all(
             reason,
         })
     };
-    for s in structures {
-        let arx = match fit_arx(segments, s, t) {
+    // The structures are fitted side by side; their results are taken in structure order, so
+    // the list, the failures and the first error are those of a loop.
+    let results: Vec<_> = structures
+        .par_iter()
+        .map(|s| {
+            let arx = fit_arx(segments, s, t);
+            let oe = match (&arx, options.output_error) {
+                (Ok(arx), OutputErrorRefinement::AllModels) => Some(closed_loop::refine(
+                    segments,
+                    arx,
+                    &options.feedback,
+                    t,
+                    &options.oe,
+                )),
+                _ => None,
+            };
+            (arx, oe)
+        })
+        .collect();
+    for (s, (arx, oe)) in structures.iter().zip(results) {
+        let arx = match arx {
             Ok(f) => f,
             Err(e) => {
                 fail(s, Method::Arx, e);
                 continue;
             }
         };
-        let oe = match options.output_error {
-            OutputErrorRefinement::AllModels => {
-                match closed_loop::refine(segments, &arx, &options.feedback, t, &options.oe) {
-                    Ok(f) => Some(f),
-                    Err(e) => {
-                        fail(s, Method::OutputError, e);
-                        None
-                    }
-                }
+        let oe = match oe {
+            Some(Ok(f)) => Some(f),
+            Some(Err(e)) => {
+                fail(s, Method::OutputError, e);
+                None
             }
-            OutputErrorRefinement::Off => None,
+            None => None,
         };
         fits.push(arx);
         fits.extend(oe);
