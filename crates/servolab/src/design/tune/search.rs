@@ -9,7 +9,7 @@ use super::space::controller_from;
 use super::{ParetoPoint, Progress, Stage};
 use crate::controller::Controller;
 use crate::error::Result;
-use crate::simulate::batch::{BatchEvaluator, Figures};
+use crate::simulate::batch::{BatchEvaluator, CandidateScore, Figures};
 
 /// Candidates verified in parallel at a time for the Pareto front.
 const PARETO_BLOCK: usize = 64;
@@ -69,6 +69,69 @@ fn by_objective(a: &Kept, b: &Kept) -> std::cmp::Ordering {
         .then(a.index.cmp(&b.index))
 }
 
+/// The global stage's candidates of one chunk that are still in the running, model after model:
+/// a candidate that diverges or chatters on one model is out, so the next models simulate only
+/// the others (about half of the candidates are out after the first model). Each candidate's
+/// figures do not depend on the others in its batch, so the kept figures are those of
+/// simulating every candidate on every model.
+#[derive(Debug, Default)]
+struct Cascade {
+    /// Chunk indices still in the running, in order.
+    alive: Vec<usize>,
+    /// RMS per candidate and model (`models` to a candidate).
+    rms: Vec<f64>,
+    /// Largest peak command so far per candidate.
+    peak: Vec<f64>,
+    /// The rows of the alive candidates when some are out.
+    rows: Vec<f64>,
+    models: usize,
+    count: usize,
+}
+
+impl Cascade {
+    fn start(&mut self, count: usize, models: usize) {
+        self.alive.clear();
+        self.alive.extend(0..count);
+        self.rms.clear();
+        self.rms.resize(count * models, 0.0);
+        self.peak.clear();
+        self.peak.resize(count, 0.0);
+        (self.models, self.count) = (models, count);
+    }
+
+    /// The candidate rows to simulate on the next model.
+    fn rows<'a>(&'a mut self, chunk: &'a [f64], p: usize) -> &'a [f64] {
+        if self.alive.len() == self.count {
+            return chunk;
+        }
+        self.rows.clear();
+        for &i in &self.alive {
+            self.rows.extend_from_slice(&chunk[i * p..(i + 1) * p]);
+        }
+        &self.rows
+    }
+
+    /// Keeps the candidates whose run on `model` completed within the chatter limit.
+    fn keep(&mut self, model: usize, out: &[CandidateScore], max_chatter: f64) {
+        let mut kept = 0;
+        for j in 0..self.alive.len() {
+            let i = self.alive[j];
+            let Some(m) = out[j].metrics.filter(|m| m.chatter_v <= max_chatter) else {
+                continue;
+            };
+            self.rms[i * self.models + model] = m.rms_error_counts;
+            self.peak[i] = self.peak[i].max(m.peak_command_v);
+            self.alive[kept] = i;
+            kept += 1;
+        }
+        self.alive.truncate(kept);
+    }
+
+    fn rms_of(&self, i: usize) -> &[f64] {
+        &self.rms[i * self.models..(i + 1) * self.models]
+    }
+}
+
 impl Judge<'_> {
     /// The batch evaluator over every model, chunk by chunk as the candidates are drawn (so the
     /// memory is that of one chunk and the kept candidates, whatever the count).
@@ -85,8 +148,8 @@ impl Judge<'_> {
             SampleStream::new(options.sampling, options.candidates.max(1), p, options.seed);
         let count = stream.total();
         progress.begin(Stage::Global, count as u64);
-        // One output vector per model, reused from chunk to chunk.
-        let mut scores = vec![Vec::new(); batches.len()];
+        // One output vector, reused from model to model and chunk to chunk.
+        let mut out = Vec::new();
         let (max_chatter, limit) = (
             options.constraints.max_chatter_v,
             options.constraints.max_peak_command_v,
@@ -97,26 +160,27 @@ impl Judge<'_> {
             kept: Vec::new(),
         };
         let mut first = 0;
+        let mut cascade = Cascade::default();
         while let Some(mut chunk) = stream.next_chunk(CHUNK) {
             for u in chunk.chunks_mut(p) {
                 options.parameter_box.map_in_place(u);
             }
-            for (batch, out) in batches.iter().zip(scores.iter_mut()) {
-                batch.evaluate_into(&chunk, Figures::Search, out)?;
+            cascade.start(chunk.len() / p, batches.len());
+            for (model, batch) in batches.iter().enumerate() {
+                if cascade.alive.is_empty() {
+                    break;
+                }
+                batch.evaluate_into(cascade.rows(&chunk, p), Figures::Search, &mut out)?;
+                cascade.keep(model, &out, max_chatter);
             }
-            for (i, values) in chunk.chunks(p).enumerate() {
-                let metrics: Option<Vec<_>> = scores.iter().map(|s| s[i].metrics).collect();
-                let Some(m) = metrics.filter(|m| m.iter().all(|m| m.chatter_v <= max_chatter))
-                else {
-                    continue;
-                };
+            for &i in &cascade.alive {
                 let cheap = Cheap {
-                    objective: self.combine(m.iter().map(|m| m.rms_error_counts)),
-                    peak_v: m.iter().map(|m| m.peak_command_v).fold(0.0, f64::max),
+                    objective: self.combine(cascade.rms_of(i).iter().copied()),
+                    peak_v: cascade.peak[i],
                 };
                 stage.passing += usize::from(cheap.peak_v <= limit);
                 let mut row = [0.0; 4];
-                row[..p].copy_from_slice(values);
+                row[..p].copy_from_slice(&chunk[i * p..(i + 1) * p]);
                 stage.kept.push(Kept {
                     index: first + i,
                     row,
