@@ -102,11 +102,18 @@ pub fn design_stage(
     inputs: &DesignInputs<'_>,
     progress: &dyn Progress,
 ) -> Result<DesignStage> {
-    let mut placed = Vec::new();
-    for &kind in &config.design.forms {
-        progress.stage(&format!("design: {kind} by pole placement"));
-        placed.push(design_by_placement(inputs, kind)?);
-    }
+    use rayon::prelude::*;
+    progress.stage(&format!(
+        "design: {} forms by pole placement",
+        config.design.forms.len()
+    ));
+    let placed: Vec<Result<DesignOutcome>> = config
+        .design
+        .forms
+        .par_iter()
+        .map(|&kind| design_by_placement(inputs, kind))
+        .collect();
+    let placed = placed.into_iter().collect::<Result<Vec<_>>>()?;
     let mut to_tune: Vec<ControllerKind> = config.design.forms.clone();
     to_tune.retain(|k| config.design.tuned_forms.contains(k));
     let mut tuned = tune_forms(config, inputs, &placed, &to_tune, progress)?;
@@ -125,15 +132,22 @@ pub fn design_stage(
             }
         }
     }
-    for d in &mut stage.designs {
-        let options = tune_options(config, d.kind, inputs, &[])?;
-        d.score = Some(score_design(
-            &inputs.models,
-            inputs.reference,
-            &inputs.loop_options,
-            &options,
-            &d.predicted.controller,
-        )?);
+    let scores: Vec<Result<_>> = stage
+        .designs
+        .par_iter()
+        .map(|d| {
+            let options = tune_options(config, d.kind, inputs, &[])?;
+            score_design(
+                &inputs.models,
+                inputs.reference,
+                &inputs.loop_options,
+                &options,
+                &d.predicted.controller,
+            )
+        })
+        .collect();
+    for (d, score) in stage.designs.iter_mut().zip(scores) {
+        d.score = Some(score?);
     }
     mark_submitted(&mut stage.designs);
     if config.design.forms.contains(&ControllerKind::P) {
