@@ -286,13 +286,12 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
     progress.stage("trajectory");
     let time_base = Discrete::new(data.sample_time_s())?;
     let reference = stages::reference_stage(config, time_base)?;
-    let loop_options = stages::loop_options(config);
     let inputs = stages::DesignInputs {
         plant: &model.plant,
         models: model_set.iter().map(|m| m.plant.clone()).collect(),
         reference: &reference.trajectory.position_counts,
         target: reference.target,
-        loop_options,
+        loop_options: stages::loop_options(config),
         load_step_v: identification.friction.coulomb_v.unwrap_or(0.0),
     };
     let mut stage = stages::design_stage(config, &inputs, progress)?;
@@ -304,17 +303,13 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         Some(which) => {
             progress.stage("lab evaluation");
             let rig = stages::lab_rig(config, which, data_rig, time_base)?;
-            stages::lab_stage(config, &rig, &mut stage.designs, inputs.reference)?;
-            stages::lab_stage(config, &rig, &mut stage.counter_examples, inputs.reference)?;
-            stages::choose_on_rig(&mut stage.designs, &config.design.constraints);
-            let options = state_space::evaluation_options(config);
-            state_space::state_space_lab_stage(
-                &mut part_two,
+            Some(lab_stages(
+                config,
                 &rig,
-                &reference.trajectory,
-                &options,
-            )?;
-            Some(rig.timing.sample_time_s)
+                &mut stage,
+                &mut part_two,
+                &reference,
+            )?)
         }
         None => None,
     };
@@ -337,6 +332,24 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         lab_sample_time_s,
         state_space: part_two,
     })
+}
+
+/// Every design, counter-example and Part II design on `rig`, the submitted designs chosen
+/// there; the rig's sample time.
+fn lab_stages(
+    config: &RunConfig,
+    rig: &RigParameters,
+    stage: &mut stages::DesignStage,
+    part_two: &mut state_space::StateSpaceStage,
+    reference: &stages::ReferenceStage,
+) -> Result<f64> {
+    let counts = &reference.trajectory.position_counts;
+    stages::lab_stage(config, rig, &mut stage.designs, counts)?;
+    stages::lab_stage(config, rig, &mut stage.counter_examples, counts)?;
+    stages::choose_on_rig(&mut stage.designs, &config.design.constraints);
+    let options = state_space::evaluation_options(config);
+    state_space::state_space_lab_stage(part_two, rig, &reference.trajectory, &options)?;
+    Ok(rig.timing.sample_time_s)
 }
 
 /// The data and, when the rig produced it, the rig's parameters (kept from identification).
