@@ -2,7 +2,10 @@
 //! the 126-sample closed loop, lead on ZOH(G1) [≤ 1 µs]; the frequency response at 1000 points
 //! [≤ 20 µs]; polynomial roots of degree 3 to 8.
 //!
-//! Run with `cargo bench -p servolab --bench core`.
+//! Run with `cargo bench -p servolab --bench core`. The `_cpu_time` benchmarks time the same
+//! calls by the thread's CPU time (`common`), steadier than wall-clock time on a shared machine.
+
+mod common;
 
 use std::hint::black_box;
 
@@ -39,6 +42,17 @@ fn closed_loop(c: &mut Criterion) {
     });
     c.bench_function("closed_loop_126_prepared_figures_only", |b| {
         b.iter(|| black_box(&simulation).figures(black_box(&reference)))
+    });
+    c.bench_function("closed_loop_126_lead_zoh_g1_cpu_time", |b| {
+        common::iter_cpu_time(b, || {
+            simulate_closed_loop(black_box(&plant), black_box(&sampled), &reference, &options)
+        })
+    });
+    c.bench_function("closed_loop_126_prepared_kernel_cpu_time", |b| {
+        common::iter_cpu_time(b, || black_box(&simulation).run(black_box(&reference)))
+    });
+    c.bench_function("closed_loop_126_prepared_figures_only_cpu_time", |b| {
+        common::iter_cpu_time(b, || black_box(&simulation).figures(black_box(&reference)))
     });
 }
 

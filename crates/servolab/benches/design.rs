@@ -3,9 +3,14 @@
 //! and RMS (`rms_and_peak`) and with the tuner's figures (`search`, adds chatter), on one core
 //! [≥ 10⁷ candidates/s] and on all cores with rayon [≥ 1.8× one core], writing into one output
 //! vector reused from call to call as the tuner does (and once with a fresh vector per call).
+//! The `_cpu_time` runs time the one-core cases by the thread's CPU time (`common`), steadier
+//! than wall-clock time on a shared machine; `all_cores` uses rayon's global pool (one thread
+//! per core).
 //!
 //! Run with `cargo bench -p servolab --bench design`; `tools/bench_batch_vs_numpy.sh` runs the
 //! one-core case and the numpy baseline (`tools/numpy_batch_baseline.py`) back to back.
+
+mod common;
 
 use std::hint::black_box;
 
@@ -65,6 +70,19 @@ fn batch(c: &mut Criterion) {
             b.iter(|| {
                 batch
                     .evaluate_into(black_box(&rows), figures, &mut out)
+                    .unwrap()
+            })
+        });
+    }
+    // The one-core runs timed by the thread's CPU time (`common`: steadier on a shared machine).
+    for (name, figures) in [
+        ("rms_and_peak", Figures::RmsAndPeak),
+        ("search", Figures::Search),
+    ] {
+        group.bench_function(format!("{name}_one_core_cpu_time"), |b| {
+            common::iter_cpu_time(b, || {
+                batch
+                    .evaluate_serial_into(black_box(&rows), figures, &mut out)
                     .unwrap()
             })
         });
