@@ -65,7 +65,7 @@ use crate::error::{Error, Result};
 use crate::lti::{Discrete, TransferFunction};
 pub use crate::simd::{InstructionSet, available_instruction_sets, instruction_set};
 use crate::simulate::kernel::{Sink, run_from_rest};
-use crate::simulate::lane::{Lane, max};
+use crate::simulate::lane::{Lane, clip_select, max};
 use crate::simulate::linear::{FixedForm, FixedPlant, with_fixed_orders};
 use crate::simulate::metrics::{
     Accumulators, AllMetrics, LoopMetrics, MetricSet, RmsAndPeak, SearchMetrics, chatter_from_sum,
@@ -291,22 +291,23 @@ impl BatchEvaluator {
         params
     }
 
-    /// The lanes' controllers around the plant on the reference (`None` for orders without a
-    /// specialized kernel).
+    /// The lanes' controllers around the plant on the reference, their figures into `acc`;
+    /// false for orders without a specialized kernel.
     fn run_lanes<M: MetricSet, S: Sink<Lanes>>(
         &self,
         params: &[Lanes; 4],
         sink: &mut S,
-    ) -> GroupResult {
+        acc: &mut Accumulators<Lanes>,
+    ) -> bool {
         let p = self.kind.parameter_names().len();
         let (f_q, c_q, len) = lag_coefficients(self.kind, &params[..p]);
         run_group::<M, S>(
             self.instruction_set,
             (&self.plant_a, &self.plant_b),
             (&f_q, &c_q, len),
-            &self.reference,
-            self.options.command_limit_v,
+            (&self.reference, self.options.command_limit_v),
             sink,
+            acc,
         )
     }
 
@@ -325,13 +326,15 @@ impl BatchEvaluator {
         let mut sink = LastSink {
             last_v: Lanes::splat(0.0),
         };
-        let Some(acc) = self.run_lanes::<M, _>(&params, &mut sink) else {
+        let mut acc = Accumulators::<Lanes>::splat(0.0);
+        if !self.run_lanes::<M, _>(&params, &mut sink, &mut acc) {
             for (i, score) in out.iter_mut().enumerate().take(count) {
                 *score = self.single_run(&rows[i * p..(i + 1) * p]);
             }
             return;
-        };
+        }
         let n = self.reference.len();
+        let figures = LaneFigures::of::<M>(&acc, n);
         for (i, score) in out.iter_mut().enumerate().take(count) {
             let clean = sink.last_v.0[i].is_finite()
                 && acc.max_abs_v.0[i] <= self.options.divergence_bound_v
@@ -340,7 +343,7 @@ impl BatchEvaluator {
                 // Written field by field in place: a whole new score staged on the stack and
                 // copied costs a store-forwarding stall per candidate.
                 score.outcome = Outcome::Completed;
-                score.metrics = Some(lane_metrics(&acc, i, n));
+                score.metrics = Some(lane_metrics(&acc, &figures, i));
             } else {
                 suspects.push(first + i);
             }
@@ -358,19 +361,20 @@ impl BatchEvaluator {
             bound: self.options.divergence_bound_counts,
             bound_v: self.options.divergence_bound_v,
         };
-        let acc = self.run_lanes::<AllMetrics, _>(&params, &mut sink);
-        let n = self.reference.len();
+        let mut acc = Accumulators::<Lanes>::splat(0.0);
+        let specialized = self.run_lanes::<AllMetrics, _>(&params, &mut sink, &mut acc);
+        let figures = LaneFigures::of::<AllMetrics>(&acc, self.reference.len());
         for (i, &row) in which.iter().enumerate() {
-            out[row] = match (&acc, sink.first_stop[i]) {
-                (Some(acc), usize::MAX) => CandidateScore {
+            out[row] = match (specialized, sink.first_stop[i]) {
+                (true, usize::MAX) => CandidateScore {
                     outcome: Outcome::Completed,
-                    metrics: Some(lane_metrics(acc, i, n)),
+                    metrics: Some(lane_metrics(&acc, &figures, i)),
                 },
-                (Some(_), at_sample) => CandidateScore {
+                (true, at_sample) => CandidateScore {
                     outcome: Outcome::Diverged { at_sample },
                     metrics: None,
                 },
-                (None, _) => self.single_run(&rows[row * p..(row + 1) * p]),
+                (false, _) => self.single_run(&rows[row * p..(row + 1) * p]),
             };
         }
     }
@@ -405,15 +409,45 @@ const EMPTY_SCORE: CandidateScore = CandidateScore {
     metrics: None,
 };
 
-fn lane_metrics(acc: &Accumulators<Lanes>, i: usize, n: usize) -> LoopMetrics {
-    let count = n as f64;
+/// The figures of a lane group that take a division or a square root, each computed for all
+/// lanes at once (the loops vectorize; IEEE division and square root round the same in a vector
+/// as alone). A figure `M` does not keep is zero, the value its zero sum gives.
+struct LaneFigures {
+    rms_error_counts: Lanes,
+    saturated_fraction: Lanes,
+    chatter_v: Lanes,
+}
+
+impl LaneFigures {
+    #[inline(always)]
+    fn of<M: MetricSet>(acc: &Accumulators<Lanes>, n: usize) -> Self {
+        let count = n as f64;
+        let zero = Lanes::splat(0.0);
+        LaneFigures {
+            rms_error_counts: acc.sum_sq_error.map(|s| (s / count).sqrt()),
+            saturated_fraction: if M::SATURATION {
+                acc.saturated.map(|s| s / count)
+            } else {
+                zero
+            },
+            chatter_v: if M::CHATTER {
+                acc.chatter_sum_sq.map(|s| chatter_from_sum(s, n))
+            } else {
+                zero
+            },
+        }
+    }
+}
+
+#[inline(always)]
+fn lane_metrics(acc: &Accumulators<Lanes>, figures: &LaneFigures, i: usize) -> LoopMetrics {
     LoopMetrics {
-        rms_error_counts: (acc.sum_sq_error.0[i] / count).sqrt(),
+        rms_error_counts: figures.rms_error_counts.0[i],
         max_abs_error_counts: acc.max_abs_error.0[i],
         peak_command_v: acc.max_abs_v.0[i],
         peak_applied_command_v: acc.max_abs_u.0[i],
-        saturated_fraction: acc.saturated.0[i] / count,
-        chatter_v: chatter_from_sum(acc.chatter_sum_sq.0[i], n),
+        saturated_fraction: figures.saturated_fraction.0[i],
+        chatter_v: figures.chatter_v.0[i],
     }
 }
 
@@ -476,17 +510,6 @@ impl Lane for Lanes {
     }
 }
 
-/// [`clip`] written as two selects, which vectorize (LLVM turns each into one min or max
-/// instruction), where `clip`'s branches do not. The same value for every input, given
-/// limit > 0 (`LoopOptions` validates it): v > limit gives limit, which is not below −limit;
-/// v < −limit gives v and then −limit; otherwise v twice; NaN fails both tests and stays NaN,
-/// as in `clip` (a test checks the special values).
-#[inline(always)]
-fn clip_select(v: f64, limit: f64) -> f64 {
-    let high = if v > limit { limit } else { v };
-    if high < -limit { -limit } else { high }
-}
-
 /// The batch sink: stores nothing, never stops, keeps the last v (module doc: divergence).
 struct LastSink {
     last_v: Lanes,
@@ -511,27 +534,36 @@ struct StopLanesSink {
 impl Sink<Lanes> for StopLanesSink {
     #[inline(always)]
     fn record(&mut self, k: usize, y: Lanes, _e: Lanes, v: Lanes, _u: Lanes) -> bool {
-        for (i, first) in self.first_stop.iter_mut().enumerate() {
-            if *first == usize::MAX && !within(y.0[i], v.0[i], self.bound, self.bound_v) {
-                *first = k;
+        // First a branch-free test of every lane (it vectorizes); the lanes are walked one by
+        // one only at a sample where a lane stops, at most `LANES` times a run.
+        let (bound, bound_v) = (self.bound, self.bound_v);
+        let mut stops = false;
+        for i in 0..LANES {
+            stops |= (self.first_stop[i] == usize::MAX) & !within(y.0[i], v.0[i], bound, bound_v);
+        }
+        if stops {
+            for (i, first) in self.first_stop.iter_mut().enumerate() {
+                if *first == usize::MAX && !within(y.0[i], v.0[i], bound, bound_v) {
+                    *first = k;
+                }
             }
         }
         false
     }
 }
 
-type GroupResult = Option<Accumulators<Lanes>>;
-
-/// Runs one lane group through the specialized kernel for (plant order, controller length);
-/// `None` for orders without a specialization (the caller then runs each candidate alone).
+/// Runs one lane group through the specialized kernel for (plant order, controller length),
+/// its figures into `out`; false for orders without a specialization (the caller then runs each
+/// candidate alone). The figures are written in place: returned, the 1 kB of lane accumulators
+/// were copied by `memmove` on their way out.
 fn run_group<M: MetricSet, S: Sink<Lanes>>(
     set: InstructionSet,
     (plant_a, plant_b): (&[f64], &[f64]),
     (f_q, c_q, len): (&[Lanes], &[Lanes], usize),
-    reference: &[f64],
-    limit: f64,
+    run: (&[f64], f64),
     sink: &mut S,
-) -> GroupResult {
+    out: &mut Accumulators<Lanes>,
+) -> bool {
     macro_rules! fixed {
         ($np:literal, $nc:literal) => {{
             let plant = FixedPlant::<$np>::from_slices(plant_a, plant_b);
@@ -539,111 +571,76 @@ fn run_group<M: MetricSet, S: Sink<Lanes>>(
                 c: std::array::from_fn(|i| c_q[i]),
                 f: std::array::from_fn(|i| f_q[i]),
             };
-            Some(run_dispatched::<M, S, $np, $nc>(
-                set, &plant, &form, reference, limit, sink,
-            ))
+            run_dispatched::<M, S, $np, $nc>(set, (&plant, &form), run, sink, out);
+            true
         }};
     }
-    with_fixed_orders!(plant_a.len(), len, fixed, None)
+    with_fixed_orders!(plant_a.len(), len, fixed, false)
 }
 
-/// The kernel body shared by every instruction set.
+/// The plant and the lanes' controllers of one group.
+type GroupParts<'a, const NP: usize, const NC: usize> =
+    (&'a FixedPlant<NP>, &'a FixedForm<Lanes, NC>);
+
+/// The kernel body shared by every instruction set: `run` is the reference and the limit.
 #[inline(always)]
 fn run_portable<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
-    plant: &FixedPlant<NP>,
-    form: &FixedForm<Lanes, NC>,
-    reference: &[f64],
-    limit: f64,
+    (plant, form): GroupParts<'_, NP, NC>,
+    (reference, limit): (&[f64], f64),
     sink: &mut S,
-) -> Accumulators<Lanes> {
-    run_from_rest::<Lanes, _, _, M, _>(plant, form, reference, limit, sink).0
+    out: &mut Accumulators<Lanes>,
+) {
+    *out = run_from_rest::<Lanes, _, _, M, _>(plant, form, reference, limit, sink).0;
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn run_avx512<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
-    plant: &FixedPlant<NP>,
-    form: &FixedForm<Lanes, NC>,
-    reference: &[f64],
-    limit: f64,
+    parts: GroupParts<'_, NP, NC>,
+    run: (&[f64], f64),
     sink: &mut S,
-) -> Accumulators<Lanes> {
-    run_portable::<M, S, NP, NC>(plant, form, reference, limit, sink)
+    out: &mut Accumulators<Lanes>,
+) {
+    run_portable::<M, S, NP, NC>(parts, run, sink, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_avx2<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
-    plant: &FixedPlant<NP>,
-    form: &FixedForm<Lanes, NC>,
-    reference: &[f64],
-    limit: f64,
+    parts: GroupParts<'_, NP, NC>,
+    run: (&[f64], f64),
     sink: &mut S,
-) -> Accumulators<Lanes> {
-    run_portable::<M, S, NP, NC>(plant, form, reference, limit, sink)
+    out: &mut Accumulators<Lanes>,
+) {
+    run_portable::<M, S, NP, NC>(parts, run, sink, out)
 }
 
 /// Calls the copy of the kernel compiled for the detected instruction set.
 #[allow(unsafe_code)]
 fn run_dispatched<M: MetricSet, S: Sink<Lanes>, const NP: usize, const NC: usize>(
     set: InstructionSet,
-    plant: &FixedPlant<NP>,
-    form: &FixedForm<Lanes, NC>,
-    reference: &[f64],
-    limit: f64,
+    parts: GroupParts<'_, NP, NC>,
+    run: (&[f64], f64),
     sink: &mut S,
-) -> Accumulators<Lanes> {
+    out: &mut Accumulators<Lanes>,
+) {
     match set {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `run_avx512` is safe code compiled with AVX-512F instructions; calling it is
         // sound exactly when the processor has AVX-512F. `set` is AVX-512 only if
         // `available_instruction_sets` found it with `is_x86_feature_detected!("avx512f")`
         // (`instruction_set` and `with_instruction_set` both go through it).
-        InstructionSet::Avx512 => unsafe {
-            run_avx512::<M, S, NP, NC>(plant, form, reference, limit, sink)
-        },
+        InstructionSet::Avx512 => unsafe { run_avx512::<M, S, NP, NC>(parts, run, sink, out) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, with AVX2 detected by `is_x86_feature_detected!("avx2")`.
-        InstructionSet::Avx2 => unsafe {
-            run_avx2::<M, S, NP, NC>(plant, form, reference, limit, sink)
-        },
-        _ => run_portable::<M, S, NP, NC>(plant, form, reference, limit, sink),
+        InstructionSet::Avx2 => unsafe { run_avx2::<M, S, NP, NC>(parts, run, sink, out) },
+        _ => run_portable::<M, S, NP, NC>(parts, run, sink, out),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simulate::clip;
-
-    #[test]
-    fn clip_select_is_clip() {
-        let limit = 4.0;
-        let values = [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            4.0,
-            -4.0,
-            4.000000000000001,
-            -4.000000000000001,
-            1e300,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::MIN_POSITIVE,
-            3.999999999999999,
-        ];
-        for v in values {
-            assert_eq!(
-                clip_select(v, limit).to_bits(),
-                clip(v, limit).to_bits(),
-                "{v}"
-            );
-        }
-        assert!(clip_select(f64::NAN, limit).is_nan() && clip(f64::NAN, limit).is_nan());
-    }
 
     /// Every figure of every candidate equals the single run's ([`Simulation::run`], which
     /// stores the signals, and [`Simulation::figures`]), bit for bit, for all six forms on a

@@ -79,3 +79,48 @@ pub fn clip(v: f64, limit: f64) -> f64 {
 pub(crate) fn max(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
 }
+
+/// [`clip`] written as two selects, which vectorize (LLVM turns each into one min or max
+/// instruction), where `clip`'s branches do not. The same value for every input, given
+/// limit > 0 (`LoopOptions` validates it): v > limit gives limit, which is not below −limit;
+/// v < −limit gives v and then −limit; otherwise v twice; NaN fails both tests and stays NaN,
+/// as in `clip` (a test checks the special values).
+#[inline(always)]
+pub(crate) fn clip_select(v: f64, limit: f64) -> f64 {
+    let high = if v > limit { limit } else { v };
+    if high < -limit { -limit } else { high }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clip_select_is_clip() {
+        let limit = 4.0;
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            4.0,
+            -4.0,
+            4.000000000000001,
+            -4.000000000000001,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            3.999999999999999,
+        ];
+        for v in values {
+            assert_eq!(
+                clip_select(v, limit).to_bits(),
+                clip(v, limit).to_bits(),
+                "{v}"
+            );
+        }
+        assert!(clip_select(f64::NAN, limit).is_nan() && clip(f64::NAN, limit).is_nan());
+    }
+}

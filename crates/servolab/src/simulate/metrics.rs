@@ -12,7 +12,7 @@
 
 use serde::Serialize;
 
-use crate::simulate::lane::{Lane, max};
+use crate::simulate::lane::Lane;
 
 /// Figures of merit of a completed run (definitions in the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -171,12 +171,6 @@ metric_set!(
     AllMetrics: true, true, true, true
 );
 metric_set!(
-    /// The figures a stored single run accumulates sample by sample: the sums (whose value depends
-    /// on their order) and peak |v|; the order-free peaks and the saturation count are taken
-    /// afterwards from the stored signals, in passes that vectorize.
-    SampleMetrics: false, false, false, true
-);
-metric_set!(
     /// RMS and peak |v| (the batch's cheapest set).
     RmsAndPeak: false, false, false, false
 );
@@ -184,23 +178,6 @@ metric_set!(
     /// RMS, peak |v| and chatter: what the tuner's constraints need.
     SearchMetrics: false, false, false, true
 );
-
-/// max |x| over finite `x` in eight running maxima (for finite values the maximum in any order
-/// is the same number as one sequential [`max`]), 0 for an empty slice.
-pub(crate) fn peak_abs(x: &[f64]) -> f64 {
-    const N: usize = 8;
-    let mut peaks = [0.0f64; N];
-    let chunks = x.chunks_exact(N);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for i in 0..N {
-            peaks[i] = max(peaks[i], c[i].abs());
-        }
-    }
-    rest.iter()
-        .chain(&peaks)
-        .fold(0.0, |peak, v| max(peak, v.abs()))
-}
 
 /// sqrt(mean(((u(k) − 2u(k−1) + u(k−2))/4)²)) of a command sequence, 0 for fewer than three
 /// samples (the module doc's chatter, for any signal).

@@ -10,7 +10,7 @@ use crate::simulate::kernel::{LoopController, LoopPlant, Parts, Sink, run_from_r
 use crate::simulate::linear::{
     DynamicForm, DynamicPlant, FixedForm, FixedPlant, with_fixed_orders,
 };
-use crate::simulate::metrics::{Accumulators, AllMetrics, LoopMetrics, SampleMetrics, peak_abs};
+use crate::simulate::metrics::{Accumulators, AllMetrics, LoopMetrics};
 
 /// Options of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -192,19 +192,10 @@ impl Simulation {
         let n = reference.len();
         let mut samples = LoopSamples::zeroed(n);
         let mut sink = StoringSink::new(&mut samples, &self.options);
-        let (mut running, diverged_at) = self.dispatch::<SampleMetrics, _>(reference, &mut sink);
-        if diverged_at.is_none() {
-            // The order-free figures, from the stored signals in wide passes rather than in
-            // the sample loop (which `SampleMetrics` keeps short).
-            running.max_abs_error = peak_abs(&samples.error_counts);
-            running.max_abs_u = peak_abs(&samples.command_v);
-            let limit = self.options.command_limit_v;
-            let saturated = samples
-                .unclipped_command_v
-                .iter()
-                .filter(|v| v.abs() > limit);
-            running.saturated = saturated.count() as f64;
-        }
+        // Every figure in the sample loop: the loop waits on its one dependency chain, and
+        // the peaks and the count fill its idle slots (measured faster than separate passes
+        // over the stored signals afterwards).
+        let (running, diverged_at) = self.dispatch::<AllMetrics, _>(reference, &mut sink);
         let kept = diverged_at.map_or(n, |k| k + 1);
         samples.finish(reference, kept, self.time_base);
         Ok(ClosedLoopRun {
