@@ -42,12 +42,12 @@ use servolab::trajectory::{Trajectory, TrajectorySpec, build_trajectory};
 
 use crate::error::Result;
 use crate::format;
-use crate::plot::{AxisTransform, Plot, axis_transform, render_panels, thinned};
+use crate::plot::{AxisTransform, Plot, axis_transform, render_panel_svgs, render_panels};
 use crate::run::design::{
     RootLocusView, bode_plots, figures_rows, root_locus_plot, run_plots, step_plot,
 };
 pub use crate::run::summary::Miss;
-use crate::run::summary::{SpecInputs, misses_of};
+use crate::run::summary::{AdviceSetting, SpecInputs, misses_of};
 
 /// The panels of one figure and how many go to a row.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +80,14 @@ impl Figure {
         Ok(RenderedFigure { panels, svg, csv })
     }
 
+    /// Each panel's SVG only, as [`Figure::render`] draws it (no stacked document, no CSV).
+    ///
+    /// # Errors
+    /// [`crate::ReportError::Plot`] when a panel has nothing drawable.
+    pub fn render_panels(&self) -> Result<Vec<String>> {
+        render_panel_svgs(&self.panels)
+    }
+
     /// Where panel `index`'s data area lies in its SVG (linear panels), as [`Figure::render`]
     /// draws it.
     ///
@@ -92,7 +100,9 @@ impl Figure {
             .ok_or_else(|| crate::ReportError::Plot {
                 reason: format!("the figure has no panel {index}"),
             })?;
-        axis_transform(&thinned(plot)?)
+        // `render` draws the thinned plot, whose ranges are the plot's own (`thinned` fixes
+        // them) on the same layout: no need to thin it again here.
+        axis_transform(plot)
     }
 }
 
@@ -329,7 +339,7 @@ impl Analysis {
             score: self.score.as_ref(),
             lab: self.lab.as_ref(),
             lab_name: &self.rig_name,
-            tuned_exists: false,
+            setting: AdviceSetting::SingleController,
         })
     }
 }

@@ -46,6 +46,8 @@ fn drawn_closed_loop_poles_solve_the_characteristic_equation_and_the_transform_f
     let figure = a.root_locus_figure();
     let rendered = figure.render().unwrap();
     assert_eq!(rendered.panels.len(), 2);
+    // The panels alone (the studio's path) are the same drawing.
+    assert_eq!(figure.render_panels().unwrap(), rendered.panels);
     let t = figure.axis_transform(0).unwrap();
     let centres = square_centres(&rendered.panels[0]);
     assert_eq!(centres.len(), 3, "{centres:?}");

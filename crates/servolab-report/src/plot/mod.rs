@@ -40,15 +40,29 @@ pub fn render_panels(panels: &[Plot]) -> crate::Result<(Vec<String>, String)> {
         .iter()
         .map(thinned)
         .collect::<crate::Result<Vec<_>>>()?;
-    let svgs = panels
-        .iter()
-        .map(render_svg)
-        .collect::<crate::Result<Vec<_>>>()?;
+    let svgs = svgs_of_thinned(&panels)?;
     let mut csv = CSV_HEADER.to_string();
     for (i, p) in panels.iter().enumerate() {
         csv.push_str(&p.csv_rows(i + 1));
     }
     Ok((svgs, csv))
+}
+
+/// Each panel [`thinned`] and drawn, as [`render_panels`] draws it, without the CSV (for a
+/// view that shows the panels only, such as the studio's page).
+///
+/// # Errors
+/// [`crate::ReportError::Plot`] when a panel has nothing drawable.
+pub fn render_panel_svgs(panels: &[Plot]) -> crate::Result<Vec<String>> {
+    let panels = panels
+        .iter()
+        .map(thinned)
+        .collect::<crate::Result<Vec<_>>>()?;
+    svgs_of_thinned(&panels)
+}
+
+fn svgs_of_thinned(panels: &[Plot]) -> crate::Result<Vec<String>> {
+    panels.iter().map(render_svg).collect()
 }
 pub use thin::{TOLERANCE_PX, thinned};
 

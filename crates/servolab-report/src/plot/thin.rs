@@ -108,10 +108,14 @@ fn thin_line(
         if unseen_run && !window.hits(a, p) && !window.hits(p, b) && !window.hits(a, b) {
             continue;
         }
+        // Squared distances: the test runs up to MAX_SKIPPED times per point, and a square
+        // root per test was most of a root locus's drawing time.
         let close = dense
             && i - anchor <= MAX_SKIPPED
-            && (anchor + 1..=i)
-                .all(|j| distance_to_segment(px[j], px[anchor], px[i + 1]) <= TOLERANCE_PX);
+            && (anchor + 1..=i).all(|j| {
+                squared_distance_to_segment(px[j], px[anchor], px[i + 1])
+                    <= TOLERANCE_PX * TOLERANCE_PX
+            });
         if close {
             unseen_run = false;
             continue;
@@ -126,8 +130,8 @@ fn thin_line(
     kept
 }
 
-/// The distance from `p` to the segment a–b.
-fn distance_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+/// The squared distance from `p` to the segment a–b.
+fn squared_distance_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let length2 = dx * dx + dy * dy;
     let t = if length2 > 0.0 {
@@ -135,7 +139,8 @@ fn distance_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     } else {
         0.0
     };
-    (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+    let (ex, ey) = (p.0 - a.0 - t * dx, p.1 - a.1 - t * dy);
+    ex * ex + ey * ey
 }
 
 #[cfg(test)]
@@ -146,7 +151,7 @@ mod tests {
     /// The distance from `p` to the nearest segment of a polyline.
     fn distance_to_polyline(p: (f64, f64), line: &[(f64, f64)]) -> f64 {
         line.windows(2)
-            .map(|w| distance_to_segment(p, w[0], w[1]))
+            .map(|w| squared_distance_to_segment(p, w[0], w[1]).sqrt())
             .fold(f64::INFINITY, f64::min)
     }
 

@@ -65,8 +65,20 @@ pub(crate) struct SpecInputs<'a> {
     pub lab: Option<&'a LabEvaluation>,
     /// What the rig is called.
     pub lab_name: &'a str,
-    /// Whether a tuned design of this form exists (the advice names it).
-    pub tuned_exists: bool,
+    /// Where the advice is read: a run (with or without a tuned design of this form) or one
+    /// controller on its own (the studio, the figure commands), where no run option applies.
+    pub setting: AdviceSetting,
+}
+
+/// Where a missed specification's advice is read, so that it names only what the reader can do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum AdviceSetting {
+    /// A run that holds a tuned design of this form.
+    RunWithTuned,
+    /// A run without one: its configuration can ask for it.
+    RunWithoutTuned,
+    /// One controller, edited by hand (no run configuration to change).
+    SingleController,
 }
 
 /// Every specification `d` misses: stability, peak command, margins and chatter on the chosen
@@ -78,10 +90,15 @@ pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
         score: d.score.as_ref(),
         lab: d.lab.as_ref(),
         lab_name: lab_rig_name(r),
-        tuned_exists: r
+        setting: if r
             .designs
             .iter()
-            .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned),
+            .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned)
+        {
+            AdviceSetting::RunWithTuned
+        } else {
+            AdviceSetting::RunWithoutTuned
+        },
     })
 }
 
@@ -148,10 +165,17 @@ fn loop_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
                 format::number(pm.phase_margin_deg, 3),
                 format::number(c.min_phase_margin_deg, 3)
             ),
-            if s.tuned_exists {
-                "raise ζ or lower ωn of the target, or take the tuned design of this form"
-            } else {
-                "raise ζ or lower ωn of the target, or tune this form ([design] tuned_forms)"
+            match s.setting {
+                AdviceSetting::RunWithTuned => {
+                    "raise ζ or lower ωn of the target, or take the tuned design of this form"
+                }
+                AdviceSetting::RunWithoutTuned => {
+                    "raise ζ or lower ωn of the target, or tune this form ([design] tuned_forms)"
+                }
+                AdviceSetting::SingleController => {
+                    "add phase lead at the gain crossover: move the zero toward z = 1 or the \
+                     pole toward z = 0, or change K to move the crossover into the lead"
+                }
             },
         );
     }
@@ -167,8 +191,17 @@ fn loop_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
                 format::number(pm.phase_margin_deg, 3),
                 format::number(spec, 3)
             ),
-            "the lab asks PM ≥ 40° and the tuners are held to 30°: set [design.constraints] \
-             min_phase_margin_deg = 40 to tune for it, and compare the lab RMS",
+            match s.setting {
+                AdviceSetting::SingleController => {
+                    "the lab asks PM ≥ 40°: add phase lead at the gain crossover (zero toward \
+                     z = 1, pole toward z = 0) until PM reaches 40°, and compare the rig RMS"
+                }
+                _ => {
+                    "the lab asks PM ≥ 40° and the tuners are held to 30°: set \
+                     [design.constraints] min_phase_margin_deg = 40 to tune for it, and compare \
+                     the lab RMS"
+                }
+            },
         );
     }
 }
