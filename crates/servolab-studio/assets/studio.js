@@ -12,7 +12,14 @@ const studio = {
   inflight: null,
   designs: [],
   timings: [],
+  // Of each timing, the part until the answer was parsed (the server's part and the transfer).
+  answerTimings: [],
   evaluations: 0,
+  // The last design placed or loaded, which a save names when the controller is still that one
+  // (the server checks it).
+  claim: { kind: 'by_hand' },
+  // The SVG each panel shows, so an unchanged panel is not parsed and laid out again.
+  shown: {},
   gainBase: null,
   last: null,
 };
@@ -54,6 +61,7 @@ async function evaluate(controller, move, record) {
   try {
     const answer = await post('/api/evaluate', { seq, controller, move, rig: rigRequest() }, abort.signal);
     if (answer.superseded || seq !== studio.seq) return;
+    const answered = performance.now() - started;
     if (record && studio.controller) {
       studio.history.push(studio.controller);
       studio.future = [];
@@ -61,6 +69,7 @@ async function evaluate(controller, move, record) {
     show(answer);
     await new Promise((resolve) => requestAnimationFrame(() => resolve()));
     studio.timings.push(performance.now() - started);
+    studio.answerTimings.push(answered);
     studio.evaluations += 1;
     document.body.dataset.evaluations = String(studio.evaluations);
     setStatus('', false);
@@ -137,14 +146,25 @@ function showParameters(e) {
 
 function showPanels(id, svgs, transforms, e) {
   const row = $(id);
-  row.replaceChildren(...svgs.map((svg, i) => {
-    const panel = document.createElement('div');
+  const before = studio.shown[id] || [];
+  studio.shown[id] = svgs;
+  if (row.children.length !== svgs.length) {
+    row.replaceChildren(...svgs.map(() => document.createElement('div')));
+  }
+  svgs.forEach((svg, i) => {
+    const panel = row.children[i];
     panel.className = 'panel';
     panel.dataset.panel = String(i);
-    panel.innerHTML = svg;
+    // A panel drawn the same as before (the step response when only the rig changed, …) keeps
+    // its SVG; the handles are placed again.
+    if (svg !== before[i] || panel.dataset.svg !== '1') {
+      panel.innerHTML = svg;
+      panel.dataset.svg = '1';
+    } else {
+      for (const h of panel.querySelectorAll('.handle')) h.remove();
+    }
     if (transforms) addHandles(panel, transforms[i], e.roots, i);
-    return panel;
-  }));
+  });
 }
 
 // The pixel of z in a panel, and z under a pixel: the axis transform the server sent.
@@ -215,12 +235,18 @@ function target() {
 function wire() {
   $('load').addEventListener('click', () => {
     const d = studio.designs[Number($('designs').value)];
-    if (d) evaluate(d.controller, null, true);
+    if (d) {
+      studio.claim = { kind: 'loaded', name: d.name };
+      evaluate(d.controller, null, true);
+    }
   });
   $('place').addEventListener('click', async () => {
     const { zeta, wn } = target();
     const c = await request('/api/form', { kind: $('form').value, damping_ratio: zeta, natural_frequency_rad_s: wn });
-    if (c) evaluate(c, null, true);
+    if (c) {
+      studio.claim = { kind: 'pole_placement', damping_ratio: zeta, natural_frequency_rad_s: wn };
+      evaluate(c, null, true);
+    }
   });
   $('gain-zeta').addEventListener('click', async () => {
     const c = await request('/api/gain', { controller: studio.controller, damping_ratio: target().zeta });
@@ -260,6 +286,7 @@ function wire() {
       initials: $('initials').value,
       folder: $('folder').value,
       replace: $('replace').checked,
+      origin: studio.claim,
     });
     if (saved) {
       setStatus('saved ' + saved.m_file + ' and ' + saved.design_file, false);
@@ -287,7 +314,10 @@ async function main() {
   }));
   $('zeta').value = String(start.target[0]);
   $('wn').value = String(Number(start.target[1].toPrecision(4)));
-  if (start.designs.length) await evaluate(start.designs[0].controller, null, false);
+  if (start.designs.length) {
+    studio.claim = { kind: 'loaded', name: start.designs[0].name };
+    await evaluate(start.designs[0].controller, null, false);
+  }
   document.body.dataset.ready = '1';
 }
 

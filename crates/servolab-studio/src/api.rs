@@ -20,9 +20,10 @@ use servolab::export::controller_files::{DesignFile, DesignMethod, MFile};
 use servolab::lab::rig::RigParameters;
 use servolab::lti::{Discrete, TransferFunction};
 use servolab_report::plot::AxisTransform;
-use servolab_report::single::{Analysis, AnalysisOptions, Miss, analyze};
+use servolab_report::single::{Analysis, AnalysisOptions, Figure, Miss, analyze};
 
 use crate::edit::{Root, RootKind, move_root, roots};
+use crate::session::StartDesign;
 
 /// The largest |value| of a controller parameter or a z-plane coordinate a request may carry.
 pub const MAX_ABS_VALUE: f64 = 1.0e6;
@@ -255,16 +256,17 @@ impl Context {
     }
 
     fn answer(&self, seq: u64, a: &Analysis, rig: String) -> ApiResult<Evaluation> {
-        let draw = |f: servolab_report::single::Figure| {
-            f.render()
-                .map(|r| r.panels)
-                .map_err(|e| ApiError::bad(format!("cannot draw a panel: {e}")))
-        };
-        let locus = a.root_locus_figure();
-        let transforms = (0..locus.panels.len())
-            .map(|i| locus.axis_transform(i))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| ApiError::bad(format!("cannot place the root locus: {e}")))?;
+        // The root locus is half the drawing: it is drawn on a second thread meanwhile.
+        let (locus, others) = std::thread::scope(|scope| {
+            let locus = scope.spawn(|| draw_locus(a));
+            let others = [a.bode_figure(), a.step_figure(), a.run_figure()].map(|f| draw(&f));
+            let locus = locus
+                .join()
+                .unwrap_or_else(|_| Err(ApiError::bad("drawing the root locus failed (a bug)")));
+            (locus, others)
+        });
+        let (root_locus, root_locus_transforms) = locus?;
+        let [bode, step, run] = others;
         let e = &a.evaluation;
         Ok(Evaluation {
             seq,
@@ -273,11 +275,11 @@ impl Context {
             transfer_function: e.controller_transfer_function.to_string(),
             roots: roots(&e.controller),
             panels: Panels {
-                root_locus: draw(locus)?,
-                root_locus_transforms: transforms,
-                bode: draw(a.bode_figure())?,
-                step: draw(a.step_figure())?,
-                run: draw(a.run_figure())?,
+                root_locus,
+                root_locus_transforms,
+                bode: bode?,
+                step: step?,
+                run: run?,
             },
             table: a.figures_table(),
             misses: a.misses(),
@@ -351,6 +353,7 @@ impl Context {
     pub fn save(
         &self,
         request: &SaveRequest,
+        designs: &[StartDesign],
         is_input: impl Fn(&Path) -> bool,
     ) -> ApiResult<Saved> {
         check_controller(&request.controller)?;
@@ -398,13 +401,8 @@ impl Context {
         } else {
             Overwrite::Refuse
         };
-        let design = DesignFile::new(
-            c,
-            DesignMethod::PolePlacement,
-            self.plant.clone(),
-            (rms, peak, chatter),
-            "placed by hand on the root locus in servolab studio",
-        );
+        let (method, note) = self.provenance(&c, &request.origin, designs);
+        let design = DesignFile::new(c, method, self.plant.clone(), (rms, peak, chatter), note);
         let written = |e: servolab::Error| {
             ApiError::bad(format!("{e}; tick 'replace' or pick another folder"))
         };
@@ -417,6 +415,72 @@ impl Context {
             design_file: json_path.display().to_string(),
             predicted_rms_error_counts: rms,
         })
+    }
+}
+
+/// A figure's panels as SVG.
+fn draw(f: &Figure) -> ApiResult<Vec<String>> {
+    f.render_panels()
+        .map_err(|e| ApiError::bad(format!("cannot draw a panel: {e}")))
+}
+
+/// The root locus's panels and where each one's data area lies.
+fn draw_locus(a: &Analysis) -> ApiResult<(Vec<String>, Vec<AxisTransform>)> {
+    let locus = a.root_locus_figure();
+    let transforms = (0..locus.panels.len())
+        .map(|i| locus.axis_transform(i))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| ApiError::bad(format!("cannot place the root locus: {e}")))?;
+    Ok((draw(&locus)?, transforms))
+}
+
+impl Context {
+    /// How `c` was designed: the claimed placement or loaded design when `c` is exactly that
+    /// design, else by hand; with the design file's note.
+    fn provenance(
+        &self,
+        c: &Controller,
+        origin: &Origin,
+        designs: &[StartDesign],
+    ) -> (DesignMethod, String) {
+        match origin {
+            Origin::PolePlacement {
+                damping_ratio,
+                natural_frequency_rad_s,
+            } => {
+                let form = FormRequest {
+                    kind: c.kind(),
+                    damping_ratio: *damping_ratio,
+                    natural_frequency_rad_s: *natural_frequency_rad_s,
+                };
+                if self.form(&form).is_ok_and(|placed| placed == *c) {
+                    return (
+                        DesignMethod::PolePlacement,
+                        format!(
+                            "the {} placed for ζ = {damping_ratio}, ωn = {natural_frequency_rad_s} \
+                             rad/s in servolab studio",
+                            c.kind()
+                        ),
+                    );
+                }
+            }
+            Origin::Loaded { name } => {
+                if let Some(d) = designs
+                    .iter()
+                    .find(|d| &d.name == name && d.controller == *c)
+                {
+                    return (
+                        d.method,
+                        format!("the run's design {name}, saved unchanged from servolab studio"),
+                    );
+                }
+            }
+            Origin::ByHand => {}
+        }
+        (
+            DesignMethod::ByHand,
+            "zeros, poles and gain set by hand in servolab studio".into(),
+        )
     }
 }
 
@@ -459,6 +523,31 @@ pub struct SaveRequest {
     /// Replace existing files (never input files).
     #[serde(default)]
     pub replace: bool,
+    /// The design the page last placed or loaded; the saved file names it only when the
+    /// controller is still exactly that design (checked), else the design is one by hand.
+    #[serde(default)]
+    pub origin: Origin,
+}
+
+/// Where a saved controller came from, as the page claims it (checked by [`Context::save`]).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Origin {
+    /// The form's pole placement for this ζ and ωn (the "place" button).
+    PolePlacement {
+        /// ζ of the pair.
+        damping_ratio: f64,
+        /// ωn of the pair, rad/s.
+        natural_frequency_rad_s: f64,
+    },
+    /// A design of the run folder, by its name.
+    Loaded {
+        /// The design's name ([`crate::session::StartDesign::name`]).
+        name: String,
+    },
+    /// Set by hand: dragged, typed or given a gain.
+    #[default]
+    ByHand,
 }
 
 /// What a save wrote.

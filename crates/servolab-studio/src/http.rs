@@ -278,7 +278,8 @@ async fn form(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
 
 async fn save(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
     answer::<SaveRequest, _>(state, body, |s, r| {
-        s.context.save(r, |p| s.session.is_input(p))
+        s.context
+            .save(r, &s.session.designs, |p| s.session.is_input(p))
     })
     .await
 }

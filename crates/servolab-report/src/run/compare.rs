@@ -325,6 +325,7 @@ fn tradeoff(r: &RunResult, figures: &mut Figures) -> Result<Block> {
                         DesignMethod::PolePlacement => "",
                         DesignMethod::Tuned => " tuned",
                         DesignMethod::Lqr => " LQR",
+                        DesignMethod::ByHand => " by hand",
                     }
                 ),
             );

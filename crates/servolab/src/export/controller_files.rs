@@ -246,7 +246,8 @@ pub const DESIGN_VERSION: u32 = 1;
 
 /// How a design was obtained. One name for each in tables, file names and JSON:
 /// [`DesignMethod::name`], [`DesignMethod::file_name_part`], and `"pole_placement"` /
-/// `"tuned"` / `"lqr"` in JSON (`"analytic"`, the name before, still reads as pole placement).
+/// `"tuned"` / `"lqr"` / `"by_hand"` in JSON (`"analytic"`, the name before, still reads as pole
+/// placement).
 ///
 /// ```
 /// use servolab::export::controller_files::DesignMethod;
@@ -257,6 +258,9 @@ pub const DESIGN_VERSION: u32 = 1;
 /// let lqr = DesignMethod::Lqr;
 /// assert_eq!((lqr.name(), lqr.file_name_part()), ("LQR", "lqr"));
 /// assert_eq!(serde_json::to_string(&lqr).unwrap(), "\"lqr\"");
+/// let hand = DesignMethod::ByHand;
+/// assert_eq!((hand.name(), hand.file_name_part()), ("by hand", "by-hand"));
+/// assert_eq!(serde_json::to_string(&hand).unwrap(), "\"by_hand\"");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -269,25 +273,30 @@ pub enum DesignMethod {
     /// The linear-quadratic regulator (`dlqr`, a Part II state-space design:
     /// [`crate::statespace::riccati`]).
     Lqr,
+    /// Zeros, poles and gain set by hand (dragged on the root locus or typed, in
+    /// `servolab studio`).
+    ByHand,
 }
 
 impl DesignMethod {
-    /// The name in tables and captions: "pole placement", "tuned", "LQR".
+    /// The name in tables and captions: "pole placement", "tuned", "LQR", "by hand".
     pub fn name(self) -> &'static str {
         match self {
             DesignMethod::PolePlacement => "pole placement",
             DesignMethod::Tuned => "tuned",
             DesignMethod::Lqr => "LQR",
+            DesignMethod::ByHand => "by hand",
         }
     }
 
     /// The name in file names (`designs/lead-pole-placement.json`): "pole-placement", "tuned",
-    /// "lqr".
+    /// "lqr", "by-hand".
     pub fn file_name_part(self) -> &'static str {
         match self {
             DesignMethod::PolePlacement => "pole-placement",
             DesignMethod::Tuned => "tuned",
             DesignMethod::Lqr => "lqr",
+            DesignMethod::ByHand => "by-hand",
         }
     }
 }
