@@ -181,7 +181,25 @@ fn studio_drag_save_and_evaluate_in_headless_chromium() {
             .unwrap();
     assert_eq!(design["method"], "by_hand", "{design}");
     let shown = figures(&mut page);
-    let lab = common::run_ok(&["lab", "evaluate", m_file.to_str().unwrap(), "--json"]);
+    // The run's data came from the virtual rig: the studio runs on that rig (its sidecar) and
+    // says so, and `lab evaluate --rig` of the sidecar is the same rig.
+    let sidecar = out.join("data.rig.json");
+    let words = page.eval("document.getElementById('rig-words').textContent");
+    assert!(
+        words.as_str().unwrap().contains(&format!(
+            "the rig that made the data ({})",
+            sidecar.display()
+        )),
+        "{words}"
+    );
+    let lab = common::run_ok(&[
+        "lab",
+        "evaluate",
+        m_file.to_str().unwrap(),
+        "--rig",
+        sidecar.to_str().unwrap(),
+        "--json",
+    ]);
     let lab: Value = serde_json::from_str(&lab).unwrap();
     let rig = lab["rms_error_counts"].as_f64().unwrap();
     let predicted = lab["predicted_rms_error_counts"].as_f64().unwrap();

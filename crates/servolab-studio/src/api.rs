@@ -17,13 +17,12 @@ use servolab::design::root_locus::{gains_for_damping, gains_for_frequency, pick_
 use servolab::design::targets::PoleTarget;
 use servolab::export::Overwrite;
 use servolab::export::controller_files::{DesignFile, DesignMethod, MFile};
-use servolab::lab::rig::RigParameters;
 use servolab::lti::{Discrete, TransferFunction};
 use servolab_report::plot::AxisTransform;
 use servolab_report::single::{Analysis, AnalysisOptions, Figure, Miss, analyze};
 
 use crate::edit::{Root, RootKind, move_root, roots};
-use crate::session::StartDesign;
+use crate::session::{StartDesign, StudioRig};
 
 /// The largest |value| of a controller parameter or a z-plane coordinate a request may carry.
 pub const MAX_ABS_VALUE: f64 = 1.0e6;
@@ -179,11 +178,13 @@ pub struct Evaluation {
     pub rig: String,
 }
 
-/// What every evaluation shares: the model.
+/// What every evaluation shares: the model and the rig.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Context {
     /// The plant model.
     pub plant: TransferFunction<Discrete>,
+    /// The rig before the page's `vary` ([`crate::session`] says which).
+    pub rig: StudioRig,
 }
 
 impl Context {
@@ -236,15 +237,23 @@ impl Context {
             options.rig = None;
             return Ok((options, "not run".into()));
         }
-        let params = RigParameters::default()
+        let params = self
+            .rig
+            .parameters
             .vary(rig.vary, rig.seed)
             .map_err(|e| ApiError::design(&e))?;
+        let rig_file = self
+            .rig
+            .file
+            .as_ref()
+            .map_or(String::new(), |f| format!(" --rig {}", f.display()));
         let words = if rig.vary == 0.0 {
-            "the default virtual rig (as `servolab lab evaluate`)".to_string()
+            format!("{} (as `servolab lab evaluate{rig_file}`)", self.rig.words)
         } else {
             format!(
-                "the default virtual rig varied by up to ±{} % with seed {} (as `servolab lab \
-                 evaluate --vary {} --seed {}`)",
+                "{} varied by up to ±{} % with seed {} (as `servolab lab evaluate{rig_file} \
+                 --vary {} --seed {}`)",
+                self.rig.words,
                 100.0 * rig.vary,
                 rig.seed,
                 rig.vary,

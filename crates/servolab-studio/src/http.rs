@@ -46,6 +46,7 @@ impl AppState {
         AppState {
             context: Context {
                 plant: session.plant.clone(),
+                rig: session.rig.clone(),
             },
             session,
             port,

@@ -89,6 +89,11 @@ impl Studio {
         &self.session.plant_source
     }
 
+    /// The rig designs run on, in words.
+    pub fn rig_words(&self) -> &str {
+        &self.session.rig.words
+    }
+
     /// Serves until the process ends.
     ///
     /// # Errors

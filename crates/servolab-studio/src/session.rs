@@ -1,6 +1,13 @@
 //! Where the studio starts: the model (a model file, a model identified from data, a run
-//! folder's chosen model, or the nominal ZOH(G1)), the designs it offers to start from (a run
-//! folder's `designs/*.json`) and the files read, which a save never overwrites.
+//! folder's chosen model, or the nominal ZOH(G1)), the rig the designs run on, the designs it
+//! offers to start from (a run folder's `designs/*.json`) and the files read, which a save
+//! never overwrites.
+//!
+//! The rig, as `servolab run` picks it: data made by the virtual rig carry the rig in their
+//! sidecar (a run folder's `data.rig.json`, or `FILE.rig.json` beside `--data FILE`), and the
+//! studio runs on that rig; other data came from other hardware, and the studio runs on the
+//! default rig at the data's sample time, a generic rig whose figures are indicative only (as
+//! `servolab run` with `[lab] evaluate = "always"`). Without data: the default rig.
 
 use std::path::{Path, PathBuf};
 
@@ -8,6 +15,8 @@ use serde::Serialize;
 use servolab::controller::Controller;
 use servolab::export::controller_files::{DesignFile, DesignMethod};
 use servolab::export::model_file::ModelFile;
+use servolab::lab::experiment::{ExperimentSidecar, sidecar_path};
+use servolab::lab::rig::RigParameters;
 use servolab::lti::{Discrete, TransferFunction};
 
 use crate::error::{Result, StudioError};
@@ -36,6 +45,28 @@ pub struct StartDesign {
     pub method: DesignMethod,
 }
 
+/// The rig the studio runs designs on (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudioRig {
+    /// Its parameters.
+    pub parameters: RigParameters,
+    /// What it is, in words (the page says it).
+    pub words: String,
+    /// The file `servolab lab evaluate --rig` takes for the same rig (`None`: the default).
+    pub file: Option<PathBuf>,
+}
+
+impl StudioRig {
+    /// The default virtual rig.
+    pub fn default_rig() -> StudioRig {
+        StudioRig {
+            parameters: RigParameters::default(),
+            words: "the default virtual rig".into(),
+            file: None,
+        }
+    }
+}
+
 /// The model, the designs and the input files.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Session {
@@ -43,6 +74,8 @@ pub struct Session {
     pub plant: TransferFunction<Discrete>,
     /// Where it came from, in words.
     pub plant_source: String,
+    /// The rig the designs run on, before the page's `vary`.
+    pub rig: StudioRig,
     /// Designs to start from, the first one loaded at start.
     pub designs: Vec<StartDesign>,
     /// Every file read, which saving never overwrites.
@@ -98,6 +131,7 @@ impl Session {
                 "the nominal model ZOH(6450/(s(s + 0.4))) at 25 Hz".into(),
             )
         };
+        let rig = choose_rig(config, plant.sample_time_s(), &mut inputs)?;
         if designs.is_empty() {
             designs.push(StartDesign {
                 name: "default lead".into(),
@@ -108,6 +142,7 @@ impl Session {
         Ok(Session {
             plant,
             plant_source,
+            rig,
             designs,
             inputs,
         })
@@ -120,6 +155,64 @@ impl Session {
             .iter()
             .any(|i| i == path || (canonical(i).is_some() && canonical(i) == canonical(path)))
     }
+}
+
+/// The rig of the studio's data (module doc): a sidecar's rig, or a generic one.
+fn choose_rig(
+    config: &StudioConfig,
+    sample_time_s: f64,
+    inputs: &mut Vec<PathBuf>,
+) -> Result<StudioRig> {
+    let data = match (&config.data, &config.from) {
+        (Some(file), _) => file.clone(),
+        (None, Some(dir)) => dir.join("data.mat"),
+        (None, None) => return Ok(StudioRig::default_rig()),
+    };
+    let sidecar = sidecar_path(&data);
+    if sidecar.exists() {
+        let what = || format!("cannot use {} as the rig", sidecar.display());
+        let text = std::fs::read_to_string(&sidecar).map_err(|e| StudioError::Start {
+            what: what(),
+            source: Box::new(servolab::Error::Io {
+                path: sidecar.clone(),
+                message: e.to_string(),
+            }),
+        })?;
+        let rig = ExperimentSidecar::from_json(&text)
+            .map_err(|source| StudioError::Start {
+                what: what(),
+                source: Box::new(source),
+            })?
+            .rig;
+        inputs.push(sidecar.clone());
+        return Ok(StudioRig {
+            parameters: rig,
+            words: format!("the rig that made the data ({})", sidecar.display()),
+            file: Some(sidecar),
+        });
+    }
+    let mut rig = RigParameters::default();
+    rig.timing.sample_time_s = sample_time_s;
+    rig.timing.integration_step_s = rig.timing.integration_step_s.min(sample_time_s);
+    rig.validate().map_err(|source| StudioError::Start {
+        what: format!("no rig runs at the data's sample time {sample_time_s} s"),
+        source: Box::new(source),
+    })?;
+    let default_rate = sample_time_s == RigParameters::default().timing.sample_time_s;
+    Ok(StudioRig {
+        parameters: rig,
+        words: format!(
+            "a generic rig: the default virtual rig{}, since the data did not come from it \
+             (no {}): its figures are indicative only",
+            if default_rate {
+                ""
+            } else {
+                " at the data's sample time"
+            },
+            sidecar.display()
+        ),
+        file: None,
+    })
 }
 
 fn read_model(path: &Path, inputs: &mut Vec<PathBuf>) -> Result<TransferFunction<Discrete>> {
@@ -180,4 +273,72 @@ fn read_designs(dir: &Path, inputs: &mut Vec<PathBuf>) -> Result<Vec<StartDesign
     // The lead first: the brief's own form, the one a student starts with.
     designs.sort_by_key(|d| d.controller.kind() != servolab::controller::ControllerKind::Lead);
     Ok(designs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use servolab::lab::experiment::{
+        ExperimentDesign, ExperimentKind, SIDECAR_FORMAT, SIDECAR_VERSION,
+    };
+
+    fn config(data: Option<PathBuf>, from: Option<PathBuf>) -> StudioConfig {
+        StudioConfig {
+            data,
+            from,
+            ..StudioConfig::default()
+        }
+    }
+
+    /// Data with a sidecar run on the sidecar's rig (a varied one, so it differs from the
+    /// default in every varied parameter), found beside `--data FILE` and in a run folder; data
+    /// without one run on the generic default rig, said so; no data: the default rig.
+    #[test]
+    fn the_rig_is_the_one_that_made_the_data_or_a_generic_one_said_so() {
+        let dir = tempfile::tempdir().unwrap();
+        let varied = RigParameters::default().vary(0.3, 7).unwrap();
+        assert_ne!(varied, RigParameters::default());
+        let sidecar = ExperimentSidecar {
+            format: SIDECAR_FORMAT.into(),
+            version: SIDECAR_VERSION,
+            generator: "test".into(),
+            seed: 7,
+            variation_fraction: 0.3,
+            design: ExperimentDesign::default(),
+            rig: varied.clone(),
+            kind: ExperimentKind::default(),
+            travel: Vec::new(),
+        };
+        std::fs::write(dir.path().join("data.rig.json"), sidecar.to_json()).unwrap();
+        let t = servolab::brief::SAMPLE_TIME_S;
+        for c in [
+            config(Some(dir.path().join("data.mat")), None),
+            config(None, Some(dir.path().to_path_buf())),
+        ] {
+            let mut inputs = Vec::new();
+            let rig = choose_rig(&c, t, &mut inputs).unwrap();
+            assert_eq!(rig.parameters, varied);
+            assert_eq!(
+                rig.file.as_deref(),
+                Some(&*dir.path().join("data.rig.json"))
+            );
+            assert!(
+                rig.words.contains("the rig that made the data"),
+                "{}",
+                rig.words
+            );
+            // A save never writes over the sidecar.
+            assert_eq!(inputs, [dir.path().join("data.rig.json")]);
+        }
+        let other = config(Some(dir.path().join("own.csv")), None);
+        let rig = choose_rig(&other, t, &mut Vec::new()).unwrap();
+        assert_eq!(rig.parameters, RigParameters::default());
+        assert!(
+            rig.words.contains("generic") && rig.file.is_none(),
+            "{}",
+            rig.words
+        );
+        let none = choose_rig(&StudioConfig::default(), t, &mut Vec::new()).unwrap();
+        assert_eq!(none, StudioRig::default_rig());
+    }
 }

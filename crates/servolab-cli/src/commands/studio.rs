@@ -40,6 +40,7 @@ pub fn run(args: &StudioArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(out, "servolab studio on {url} (Ctrl-C to stop)")?;
     writeln!(out, "model: {}", studio.plant_source())?;
+    writeln!(out, "rig: {}", studio.rig_words())?;
     out.flush()?;
     drop(out);
     if args.open
