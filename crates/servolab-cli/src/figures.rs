@@ -94,11 +94,36 @@ pub fn inputs<'a>(plant: &'a PlantArgs, controller: &'a ControllerArgs) -> Vec<&
 }
 
 /// The report's Bode figure of `the_loop` on `grid`: the loop and the closed loop, with the
-/// margins `m`.
-pub fn loop_bode_figure(the_loop: &Loop, grid: &[f64], m: &StabilityMargins) -> Result<Figure> {
+/// margins `m` and Ms (when known) in the first panel's title, as the report and the studio.
+pub fn loop_bode_figure(
+    the_loop: &Loop,
+    grid: &[f64],
+    m: &StabilityMargins,
+    sensitivity_peak: Option<f64>,
+) -> Result<Figure> {
     let bode = BodeData {
         open_loop: frequency_response(the_loop.loop_gain(), grid)?,
         closed_loop: frequency_response(&the_loop.closed_loop()?, grid)?,
     };
-    Ok(bode_figure(&bode, m, None))
+    Ok(bode_figure(&bode, m, sensitivity_peak))
+}
+
+/// Ms, the peak of |S| = 1/|1 + D G| on the model over the brief's reference (the number the
+/// report and the studio show, from [`servolab_report::single::model_score`]); `None` for a
+/// loop whose figures cannot be computed (an unstable closed loop).
+pub fn sensitivity_peak(
+    plant: &servolab::lti::TransferFunction<servolab::lti::Discrete>,
+    controller: &servolab::controller::Controller,
+) -> Result<Option<f64>> {
+    let reference = servolab::trajectory::build_trajectory(
+        &servolab::trajectory::TrajectorySpec::brief(),
+        plant.time_base(),
+    )?;
+    let score = servolab_report::single::model_score(
+        plant,
+        controller,
+        &reference.position_counts,
+        &Default::default(),
+    )?;
+    Ok(score.map(|s| s.sensitivity_peak))
 }

@@ -224,3 +224,34 @@ fn bad_input_is_explained_with_exit_code_2() {
         "lower-case",
     );
 }
+
+/// `margins` and `bode` print Ms, the peak of |1/(1 + L)|: the same number in both, and that of
+/// a brute-force scan of L(e^{jωT}) over 20,000 frequencies up to Nyquist (a second route; the
+/// command's grid is coarser, so they agree to 0.5 %, its peak never above the scan's by more
+/// than rounding).
+#[test]
+fn margins_and_bode_print_the_sensitivity_peak() {
+    let margins = json(&run_ok(&["margins", "--json"]));
+    let bode = json(&run_ok(&["bode", "--json", "--points", "50"]));
+    let ms = margins["sensitivity_peak"].as_f64().unwrap();
+    assert_eq!(bode["sensitivity_peak"].as_f64(), Some(ms));
+    // Both commands' defaults: the default lead on the nominal model.
+    let t = servolab::brief::SAMPLE_TIME_S;
+    let plant = servolab::brief::g1_zoh(t).unwrap();
+    let d = servolab::brief::default_lead()
+        .transfer_function(t)
+        .unwrap();
+    let scan = (1..=20_000)
+        .map(|i| {
+            let w = std::f64::consts::PI / t * f64::from(i) / 20_000.0;
+            let z = num_complex::Complex64::from_polar(1.0, w * t);
+            1.0 / (1.0 + d.evaluate(z) * plant.evaluate(z)).norm()
+        })
+        .fold(0.0f64, f64::max);
+    assert!(
+        (ms - scan).abs() <= 5e-3 * scan && ms <= scan * (1.0 + 1e-9),
+        "Ms {ms} vs the scan's {scan}"
+    );
+    assert!(run_ok(&["margins"]).contains("Ms          "));
+    assert!(run_ok(&["bode"]).contains("# Ms "));
+}

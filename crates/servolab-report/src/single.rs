@@ -220,6 +220,30 @@ pub struct Analysis {
     pub command_limit_v: f64,
 }
 
+/// The tuners' figures of `controller` on `plant` over `reference` (Ms, Mt, the hold error,
+/// judged by the options' constraints); `None` when they cannot be computed (an unstable loop).
+/// [`analyze`] and the CLI's `bode` and `margins` take Ms from here, so they print one number.
+///
+/// # Errors
+/// Bad tuner options for the plant (a reference or sample time it cannot use).
+pub fn model_score(
+    plant: &TransferFunction<Discrete>,
+    controller: &Controller,
+    reference: &[f64],
+    options: &AnalysisOptions,
+) -> std::result::Result<Option<Score>, servolab::Error> {
+    let mut tune = TuneOptions::for_plant(controller.kind(), plant, reference)?;
+    tune.constraints = options.constraints;
+    Ok(score_design(
+        std::slice::from_ref(plant),
+        reference,
+        &options.loop_options,
+        &tune,
+        controller,
+    )
+    .ok())
+}
+
 /// Evaluates `controller` on `plant` and on the options' rig (module doc).
 ///
 /// # Errors
@@ -237,16 +261,7 @@ pub fn analyze(
         .loop_gain()
         .clone();
     let root_locus = root_locus(&loop_shape, &RootLocusOptions::default())?;
-    let mut tune = TuneOptions::for_plant(controller.kind(), plant, r)?;
-    tune.constraints = options.constraints;
-    let score = score_design(
-        std::slice::from_ref(plant),
-        r,
-        &options.loop_options,
-        &tune,
-        controller,
-    )
-    .ok();
+    let score = model_score(plant, controller, r, options)?;
     let (lab, rig_name) = match &options.rig {
         Some((rig, name)) => {
             let evaluation_options = EvaluationOptions {

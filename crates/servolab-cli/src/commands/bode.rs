@@ -9,12 +9,14 @@ use servolab::lti::margins::{StabilityMargins, margins};
 
 use crate::args::BodeArgs;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
-use crate::figures::{inputs, loop_bode_figure};
+use crate::figures::{inputs, loop_bode_figure, sensitivity_peak};
 
 #[derive(Serialize)]
 struct Report<'a> {
     response: &'a FrequencyResponse,
     margins: &'a StabilityMargins,
+    /// Ms on the model (`null`: the closed loop is unstable).
+    sensitivity_peak: Option<f64>,
 }
 
 pub fn run(args: &BodeArgs) -> Result<()> {
@@ -25,8 +27,9 @@ pub fn run(args: &BodeArgs) -> Result<()> {
     let grid = default_grid(loop_gain, args.points)?;
     let response = frequency_response(loop_gain, &grid)?;
     let m = margins(loop_gain)?;
+    let ms = sensitivity_peak(&plant, controller.controller())?;
     args.figure.write(
-        || loop_bode_figure(&the_loop, &grid, &m),
+        || loop_bode_figure(&the_loop, &grid, &m, ms),
         &inputs(&args.plant, &args.controller),
     )?;
     let mut out = std::io::stdout().lock();
@@ -36,6 +39,7 @@ pub fn run(args: &BodeArgs) -> Result<()> {
             &Report {
                 response: &response,
                 margins: &m,
+                sensitivity_peak: ms,
             },
         )?;
         writeln!(out)?;
@@ -58,6 +62,10 @@ pub fn run(args: &BodeArgs) -> Result<()> {
                 "# PM {:.4} deg at {:.4} rad/s",
                 p.phase_margin_deg, p.gain_crossover_rad_s
             )?;
+        }
+        match ms {
+            Some(ms) => writeln!(out, "# Ms {ms:.4} (peak of |1/(1 + L)|)")?,
+            None => writeln!(out, "# Ms none (the closed loop is unstable)")?,
         }
         writeln!(
             out,

@@ -9,7 +9,16 @@ use servolab::lti::margins::{StabilityMargins, margins};
 use crate::args::MarginsArgs;
 use crate::commands::show;
 use crate::commands::simulate::{controller_from_args, plant_from_args};
-use crate::figures::{BODE_POINTS, inputs, loop_bode_figure};
+use crate::figures::{BODE_POINTS, inputs, loop_bode_figure, sensitivity_peak};
+
+/// `--json`: the margins with Ms beside them.
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    #[serde(flatten)]
+    margins: &'a StabilityMargins,
+    /// Ms on the model (`null`: the closed loop is unstable).
+    sensitivity_peak: Option<f64>,
+}
 
 /// "stable (largest pole magnitude …)" or "UNSTABLE (…)".
 pub(crate) fn stability_text(m: &StabilityMargins) -> String {
@@ -30,16 +39,23 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
     let the_loop = servolab::feedback::Loop::new(&controller, &plant)?;
     let loop_gain = the_loop.loop_gain();
     let m = margins(loop_gain)?;
+    let ms = sensitivity_peak(&plant, controller.controller())?;
     args.figure.write(
         || {
             let grid = default_grid(loop_gain, BODE_POINTS)?;
-            loop_bode_figure(&the_loop, &grid, &m)
+            loop_bode_figure(&the_loop, &grid, &m, ms)
         },
         &inputs(&args.plant, &args.controller),
     )?;
     let mut out = std::io::stdout().lock();
     if args.json {
-        serde_json::to_writer(&mut out, &m)?;
+        serde_json::to_writer(
+            &mut out,
+            &Report {
+                margins: &m,
+                sensitivity_peak: ms,
+            },
+        )?;
         writeln!(out)?;
         return Ok(());
     }
@@ -87,6 +103,14 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
             show::number(p.gain_crossover_rad_s, 5),
             show::number(p.phase_margin_deg, 5)
         )?;
+    }
+    match ms {
+        Some(ms) => writeln!(
+            out,
+            "Ms          {} (peak of |1/(1 + L)|)",
+            show::number(ms, 5)
+        )?,
+        None => writeln!(out, "Ms          none (the closed loop is unstable)")?,
     }
     writeln!(out, "closed loop {}", stability_text(&m))?;
     Ok(())
