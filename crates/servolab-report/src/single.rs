@@ -42,12 +42,12 @@ use servolab::trajectory::{Trajectory, TrajectorySpec, build_trajectory};
 
 use crate::error::Result;
 use crate::format;
-use crate::plot::{AxisTransform, Plot, axis_transform, render_panels, thinned};
+use crate::plot::{AxisTransform, Plot, axis_transform, render_panel_svgs, render_panels};
 use crate::run::design::{
     RootLocusView, bode_plots, figures_rows, root_locus_plot, run_plots, step_plot,
 };
 pub use crate::run::summary::Miss;
-use crate::run::summary::{SpecInputs, misses_of};
+use crate::run::summary::{AdviceSetting, SpecInputs, misses_of};
 
 /// The panels of one figure and how many go to a row.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +80,14 @@ impl Figure {
         Ok(RenderedFigure { panels, svg, csv })
     }
 
+    /// Each panel's SVG only, as [`Figure::render`] draws it (no stacked document, no CSV).
+    ///
+    /// # Errors
+    /// [`crate::ReportError::Plot`] when a panel has nothing drawable.
+    pub fn render_panels(&self) -> Result<Vec<String>> {
+        render_panel_svgs(&self.panels)
+    }
+
     /// Where panel `index`'s data area lies in its SVG (linear panels), as [`Figure::render`]
     /// draws it.
     ///
@@ -92,7 +100,9 @@ impl Figure {
             .ok_or_else(|| crate::ReportError::Plot {
                 reason: format!("the figure has no panel {index}"),
             })?;
-        axis_transform(&thinned(plot)?)
+        // `render` draws the thinned plot, whose ranges are the plot's own (`thinned` fixes
+        // them) on the same layout: no need to thin it again here.
+        axis_transform(plot)
     }
 }
 
@@ -210,6 +220,30 @@ pub struct Analysis {
     pub command_limit_v: f64,
 }
 
+/// The tuners' figures of `controller` on `plant` over `reference` (Ms, Mt, the hold error,
+/// judged by the options' constraints); `None` when they cannot be computed (an unstable loop).
+/// [`analyze`] and the CLI's `bode` and `margins` take Ms from here, so they print one number.
+///
+/// # Errors
+/// Bad tuner options for the plant (a reference or sample time it cannot use).
+pub fn model_score(
+    plant: &TransferFunction<Discrete>,
+    controller: &Controller,
+    reference: &[f64],
+    options: &AnalysisOptions,
+) -> std::result::Result<Option<Score>, servolab::Error> {
+    let mut tune = TuneOptions::for_plant(controller.kind(), plant, reference)?;
+    tune.constraints = options.constraints;
+    Ok(score_design(
+        std::slice::from_ref(plant),
+        reference,
+        &options.loop_options,
+        &tune,
+        controller,
+    )
+    .ok())
+}
+
 /// Evaluates `controller` on `plant` and on the options' rig (module doc).
 ///
 /// # Errors
@@ -227,16 +261,7 @@ pub fn analyze(
         .loop_gain()
         .clone();
     let root_locus = root_locus(&loop_shape, &RootLocusOptions::default())?;
-    let mut tune = TuneOptions::for_plant(controller.kind(), plant, r)?;
-    tune.constraints = options.constraints;
-    let score = score_design(
-        std::slice::from_ref(plant),
-        r,
-        &options.loop_options,
-        &tune,
-        controller,
-    )
-    .ok();
+    let score = model_score(plant, controller, r, options)?;
     let (lab, rig_name) = match &options.rig {
         Some((rig, name)) => {
             let evaluation_options = EvaluationOptions {
@@ -329,7 +354,7 @@ impl Analysis {
             score: self.score.as_ref(),
             lab: self.lab.as_ref(),
             lab_name: &self.rig_name,
-            tuned_exists: false,
+            setting: AdviceSetting::SingleController,
         })
     }
 }

@@ -46,6 +46,7 @@ impl AppState {
         AppState {
             context: Context {
                 plant: session.plant.clone(),
+                rig: session.rig.clone(),
             },
             session,
             port,
@@ -278,7 +279,8 @@ async fn form(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
 
 async fn save(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
     answer::<SaveRequest, _>(state, body, |s, r| {
-        s.context.save(r, |p| s.session.is_input(p))
+        s.context
+            .save(r, &s.session.designs, |p| s.session.is_input(p))
     })
     .await
 }
