@@ -546,6 +546,7 @@ fn recommend_among(
             order: m.fit.structure.order,
             score_pct: m.score_pct,
             sensible: m.physical.sensible,
+            usable_for_design: m.physical.usable_for_design,
         })
         .collect();
     recommend(&candidates, &options.rule, options.choice.as_deref())

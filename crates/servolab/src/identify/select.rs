@@ -12,7 +12,16 @@
 //!    [`SelectionRule::tolerance_pct`] fit points (default 2) of that best;
 //! 3. the lowest order wins; among equal orders, the highest score.
 //!
-//! If no model is sensible at all, the best-scoring model is recommended, with that said. The user can override the choice by label (`--choose oe4i`).
+//! If no model is sensible at all, the best-scoring model **usable for a design** is
+//! recommended, else the best-scoring model, with that said. Usable: its integrator within 0.01
+//! of z = 1, every other pole inside the unit circle and no real zero above 1 (insisted on or
+//! not: without a sensible model to compare with, the zero test's second half cannot be made).
+//! These are the failures that would mislead a design (a drifting or unstable model, a
+//! non-minimum-phase zero); a near cancellation, a negative real pole or a missed step velocity
+//! are not. On the rig's zero-mean experiment at `vary = 0.2`, every model misses the step's
+//! final velocity at seeds 3 and 4, and the best scores were an oe6c with a real zero at 4.06
+//! (seed 3) and, among those whose poles and zeros pass, an oe2ic with one at 6.16 (seed 4).
+//! The user can override the choice by label (`--choose oe4i`).
 //!
 //! A model **makes physical sense** (`docs/domain.md`: current → velocity K/(Js + B) and an integrator,
 //! perhaps a beam mode) when
@@ -268,6 +277,9 @@ pub struct PhysicalCheck {
     pub sensible: bool,
     /// The failed checks, in words.
     pub reasons: Vec<String>,
+    /// Usable for a design even if another check fails (module doc): the integrator within
+    /// 0.01 of z = 1, every other pole inside the unit circle, no real zero above 1.
+    pub usable_for_design: bool,
 }
 
 /// The physical checks of the module doc.
@@ -306,8 +318,15 @@ pub fn physical_check(
         Some(k) if k != 0.0 && k.is_finite() => {}
         _ => reasons.push("no finite non-zero velocity gain".into()),
     }
+    let other_poles_inside = poles.iter().all(|p| {
+        let is_integrator = p.im == 0.0 && Some(p.re) == integrator;
+        is_integrator || p.norm() < 1.0
+    });
     PhysicalCheck {
         sensible: reasons.is_empty(),
+        usable_for_design: integrator.is_some()
+            && other_poles_inside
+            && real_zeros_above_one(zeros).is_empty(),
         reasons,
     }
 }
@@ -454,6 +473,8 @@ pub struct Candidate {
     pub score_pct: Option<f64>,
     /// Whether it makes physical sense.
     pub sensible: bool,
+    /// Whether it is usable for a design ([`PhysicalCheck::usable_for_design`]).
+    pub usable_for_design: bool,
 }
 
 /// How the recommended model was chosen.
@@ -490,7 +511,8 @@ pub struct Recommendation {
 /// ```
 /// use servolab::identify::{recommend, Candidate, SelectionRule};
 /// let c = |label: &str, order, score, sensible| Candidate {
-///     label: label.into(), order, score_pct: Some(score), sensible };
+///     label: label.into(), order, score_pct: Some(score), sensible,
+///     usable_for_design: sensible };
 /// let table = [c("arx1i", 1, 80.0, true), c("arx2i", 2, 96.5, true), c("arx4", 4, 98.0, false)];
 /// let r = recommend(&table, &SelectionRule::default(), None).unwrap();
 /// assert_eq!(r.label, "arx2i"); // within 2 points of the best (98.0), lowest sensible order
@@ -588,16 +610,30 @@ fn best_outside_rule(
             RecommendationBasis::BestSensibleOutsideTolerance,
             "no physically sensible model is within the tolerance; this is the best sensible one",
         ),
-        None => (
-            candidates
-                .iter()
-                .max_by(by_score)
-                .ok_or_else(|| Error::InvalidModelStructure {
-                    reason: "no model could be estimated, so there is nothing to recommend".into(),
-                })?,
-            RecommendationBasis::NoSensibleModel,
-            "no model makes physical sense; this one has the best score: check the data",
-        ),
+        None => match candidates
+            .iter()
+            .filter(|c| c.usable_for_design)
+            .max_by(by_score)
+        {
+            Some(c) => (
+                c,
+                RecommendationBasis::NoSensibleModel,
+                "no model passes every physical check; this one has the best score among those \
+                 usable for a design (the integrator at z = 1, the other poles inside the unit \
+                 circle, no real zero above 1): check the data",
+            ),
+            None => (
+                candidates
+                    .iter()
+                    .max_by(by_score)
+                    .ok_or_else(|| Error::InvalidModelStructure {
+                        reason: "no model could be estimated, so there is nothing to recommend"
+                            .into(),
+                    })?,
+                RecommendationBasis::NoSensibleModel,
+                "no model makes physical sense; this one has the best score: check the data",
+            ),
+        },
     };
     Ok(Recommendation {
         label: pick.label.clone(),
@@ -627,6 +663,7 @@ mod tests {
             order,
             score_pct: score,
             sensible,
+            usable_for_design: sensible,
         }
     }
 
@@ -651,6 +688,24 @@ mod tests {
         assert_eq!(
             (r.label.as_str(), r.basis),
             ("b", RecommendationBasis::NoSensibleModel)
+        );
+        // With none sensible, one usable for a design beats a better-scoring one that is not.
+        let mut step_only = c("a", 1, Some(50.0), false);
+        step_only.usable_for_design = true;
+        let r = recommend(
+            &[step_only, c("b", 2, Some(60.0), false)],
+            &SelectionRule::default(),
+            None,
+        )
+        .unwrap();
+        assert_eq!(
+            (r.label.as_str(), r.basis),
+            ("a", RecommendationBasis::NoSensibleModel)
+        );
+        assert!(
+            r.explanation.contains("usable for a design"),
+            "{}",
+            r.explanation
         );
         // A model that makes no physical sense does not set the bar, however well it fits.
         let outside = [c("a", 1, Some(50.0), true), c("b", 2, Some(90.0), false)];
