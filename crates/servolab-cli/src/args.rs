@@ -127,8 +127,9 @@ pub enum ExperimentInputArg {
     Brief,
     /// ±1 V random binary and 0.5 V normal around 0.6 V·sin(2πt/10 s), the 1.5 V step.
     ZeroMean,
-    /// A PD holds the beam at 0; the zero-mean signals ×1.5 (no bias) and a 1.5 V step added to
-    /// its command (identify these data with the --feedback the command prints).
+    /// A PD makes the beam follow legs between ±1000 counts at four speeds, the zero-mean
+    /// signals ×0.5 (no bias) added to its command; the step: a 1.5 V step added while it holds
+    /// the beam at 0 (identify these data with the --feedback the command prints).
     ClosedLoop,
 }
 

@@ -426,7 +426,7 @@ fn closed_loop_data_are_identified_by_the_indirect_method() {
     let open = servolab().args(args).arg("--json").assert().success();
     let v: serde_json::Value = serde_json::from_slice(&open.get_output().stdout).unwrap();
     assert_eq!(v["identification"]["feedback"]["kind"], "open_loop");
-    // The test signals reach about ±2 V: a 1 V limit means clipped commands.
+    // The step experiment's command starts at 1.5 V: a 1 V limit means clipped commands.
     assert_fails_with(
         &["--feedback", &feedback, "--feedback-limit-v", "1"],
         Some(&data),

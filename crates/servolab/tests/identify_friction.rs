@@ -11,6 +11,7 @@
 //! cost change, so the parameters agree to about the square root of the cost tolerance). OE
 //! with the Coulomb term: see [`coulomb_output_error_matches`].
 
+use rayon::prelude::*;
 use serde::Deserialize;
 use servolab::identify::FittedModel;
 use servolab::identify::validate::{Simulated, lag_form, simulate_coulomb};
@@ -240,13 +241,38 @@ fn default_rig_reads_back_k_p_coulomb_and_the_mode() {
 }
 
 /// The closed-loop experiment by the indirect method, on the default rig with its dry friction
-/// off: within the acceptance ([`check_acceptance`]). With the dry friction on it is not (the
-/// beam held near 0 reverses and sticks often; measured at seed 0: p about 3 times too high).
+/// off: within the acceptance ([`check_acceptance`]).
 #[test]
 fn closed_loop_data_identify_by_the_indirect_method_without_dry_friction() {
     let mut rig = RigParameters::default();
     rig.friction.dry = DryFriction::None;
     check_acceptance(ExperimentKind::ClosedLoop, &rig);
+}
+
+/// The closed-loop experiment on the real rig (dry friction on), seed 0: p within 2 % of the
+/// rig's, no real zero above 1, the Coulomb level within 15 % and the mode at 7.5 Hz ± 1 %,
+/// because the reference's legs keep the velocity from reversing (held at 0 the beam stuck
+/// and p read +205 %). K is checked against 3 %, not the acceptance's 1 %: it reads +2.46 %
+/// (−0.18 % with the mode off, −0.02 % with the dry friction off; the friction term enters the
+/// model without the mode's filter, see the module doc of `lab::experiment`).
+#[test]
+fn closed_loop_data_identify_p_and_the_coulomb_level_on_the_real_rig() {
+    let rig = RigParameters::default();
+    let id = identify_kind(ExperimentKind::ClosedLoop, &rig, 0);
+    let what = format!("closed loop ({})", id.recommendation.label);
+    let (k, p) = k_and_p(&id, &what);
+    let p_true = rig.friction.viscous_n_m_s_per_rad / rig.motor.inertia_kg_m2;
+    assert!((p / p_true - 1.0).abs() < 0.02, "{what}: p = {p}");
+    assert!((k / true_k(&rig) - 1.0).abs() < 0.03, "{what}: K = {k}");
+    let coulomb = id.friction.coulomb_v.unwrap();
+    assert!(
+        (coulomb / true_coulomb_v(&rig) - 1.0).abs() < 0.15,
+        "{what}: Coulomb {coulomb} V"
+    );
+    let mode = id.mode_model().expect("the data show the beam mode");
+    let hz = mode.reading.modes[0].natural_frequency_hz;
+    assert!((hz / 7.5 - 1.0).abs() < 0.01, "{what}: mode {hz} Hz");
+    assert!(id.method.contains("indirect"), "{}", id.method);
 }
 
 /// The closed-loop experiment keeps the beam inside its bumpers (±1500 counts) and its command
@@ -294,22 +320,32 @@ fn friction_free_data_give_a_zero_offset_within_its_uncertainty() {
     assert_eq!(id.friction.significant, Some(false));
 }
 
+/// Acceptance: vary = 0.2, seeds 1–10, every experiment kind: no real zero above 1; K within
+/// 3 % of the varied rig's (measured, worst: brief +1.28 %, zero-mean −2.77 % at seed 4,
+/// closed loop +2.07 % at seed 6). Zero-mean seeds 3 and 4 have no model passing every check:
+/// the rule's fallback takes the best model usable for a design (before it, seed 3 recommended
+/// an oe6c with a real zero at 4.06, K −3.55 %).
 #[test]
 fn varied_rigs_read_back_their_own_velocity_gain() {
-    // Acceptance: vary = 0.2, seeds 1–10, the brief's experiments: no real zero above 1; K within
-    // 3 % of the varied rig's. (The zero-mean experiment is not there yet: at seed 3 its
-    // recommended oe6c reads K 3.6 % low with a real zero at 4.06.)
-    for kind in [ExperimentKind::Brief] {
-        for seed in 1..=10 {
+    let kinds = [
+        ExperimentKind::Brief,
+        ExperimentKind::ZeroMean,
+        ExperimentKind::ClosedLoop,
+    ];
+    let cases: Vec<(ExperimentKind, u64)> = kinds
+        .iter()
+        .flat_map(|&kind| (1..=10).map(move |seed| (kind, seed)))
+        .collect();
+    let failures: Vec<String> = cases
+        .par_iter()
+        .filter_map(|&(kind, seed)| {
             let rig = RigParameters::default().vary(0.2, seed).unwrap();
             let id = identify_kind(kind, &rig, seed);
             let what = format!("{kind:?} seed {seed} ({})", id.recommendation.label);
             let (k, _) = k_and_p(&id, &what);
-            assert!(
-                (k / true_k(&rig) - 1.0).abs() < 0.03,
-                "{what}: K = {k}, rig {}",
-                true_k(&rig)
-            );
-        }
-    }
+            ((k / true_k(&rig) - 1.0).abs() >= 0.03)
+                .then(|| format!("{what}: K = {k}, rig {}", true_k(&rig)))
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -2,8 +2,10 @@
 //! the test signal, with G's own parameters.
 //!
 //! In a closed-loop experiment (the rig's `lab experiment --input closed-loop`) a known
-//! controller D(z) holds the beam at 0 and a test signal r(k) is added to its command:
-//! u(k) = clip(v(k) + r(k)), v = D(z) e, e = −y, clipped to ± the command limit. The measured u
+//! controller D(z) acts on e = −y and an external signal r(k) is added to its command:
+//! u(k) = clip(v(k) + r(k)), v = D(z) e, clipped to ± the command limit. r is the test signal,
+//! plus D(z) applied to a reference when the controller makes the beam follow one
+//! (D(z)(ref − y) = D(z)(−y) + D(z) ref, so both are the same loop). The measured u
 //! is then a function of the measured y, so an open-loop simulation of a model on the measured u
 //! (the *direct* method, as for open-loop data) weighs what the feedback hides: an integrating
 //! plant simulated open loop over a record the feedback keeps near 0 drifts with the smallest

@@ -27,17 +27,34 @@
 //!   `normal` 0.5 V·N(0, 1) clipped to ±1.5 V, each around a slow bias 0.6 V·sin(2π t / 10 s),
 //!   so the velocity reverses (a few times per record) and friction acts as −Fc·sgn(ω) with
 //!   sticking near rest; `step` stays the brief's 1.5 V step (the velocity gain's check);
-//! - [`ExperimentKind::ClosedLoop`]: the beam is held at 0 by a low-gain PD ([`hold_controller`]),
-//!   u(k) = Kp e(k) + Kd (e(k) − e(k−1)), e = −y, Kp = [`HOLD_PD_GAIN_V_PER_COUNT`],
-//!   Kd = [`HOLD_PD_DERIVATIVE_V_PER_COUNT`], with the test signal added to its command: the
-//!   zero-mean binary and normal sequences above (without the bias) times
-//!   [`CLOSED_LOOP_TEST_SCALE`] and a 1.5 V step. u(k) is the whole command sent (PD plus test
-//!   signal), clipped to ±4 V. The PD's stiffness keeps the beam inside its bumpers
-//!   (±1500 counts). `servolab identify --feedback pd:b=…,K=…` (the line `lab experiment`
-//!   prints, [`closed_loop_feedback`]) fits these data by the **indirect method**: the test
-//!   signal recovered from u, y and the known PD drives each model inside the loop. Treated as
-//!   open-loop data (the direct method) they identify badly: an integrating plant simulated open
-//!   loop over a record the feedback keeps near 0 drifts with the smallest gain error.
+//! - [`ExperimentKind::ClosedLoop`]: a low-gain PD ([`hold_controller`]),
+//!   u(k) = Kp e(k) + Kd (e(k) − e(k−1)), e = r − y, Kp = [`HOLD_PD_GAIN_V_PER_COUNT`],
+//!   Kd = [`HOLD_PD_DERIVATIVE_V_PER_COUNT`], with a test signal added to its command: for
+//!   `binary` and `normal` the zero-mean sequences above (without the bias) times
+//!   [`CLOSED_LOOP_TEST_SCALE`], while the PD makes the beam follow a reference of straight legs
+//!   between ±1000 counts at four speeds ([`sweep_reference`]); for `step` a 1.5 V step with the
+//!   beam held at r = 0. u(k) is the whole command sent (PD plus test signal), clipped to ±4 V.
+//!   **Why the reference**: held at 0, the beam's velocity reverses and the shaft sticks all
+//!   the time, and a model whose friction is a Coulomb term (no stiction) reads the sticking as
+//!   viscous damping (measured on the default rig, seed 0: p +205 %, K +1.3 %; with the dry
+//!   friction off, −0.6 % and +0.01 %). Along the legs the velocity keeps its sign and the
+//!   friction is a known square wave that reverses at the legs' ends. The PD's stiffness keeps
+//!   the beam inside its bumpers (±1500 counts). `servolab identify --feedback pd:b=…,K=…` (the
+//!   line `lab experiment` prints, [`closed_loop_feedback`]) fits these data by the **indirect
+//!   method**: the external signal recovered from u, y and the known PD (the test signal plus
+//!   D(z) applied to the reference) drives each model inside the loop. Treated as open-loop data
+//!   (the direct method) they identify badly: an integrating plant simulated open loop over a
+//!   record the feedback keeps near 0 drifts with the smallest gain error.
+//!
+//! **What is left** (measured, recommended model, default rig seed 0): the closed-loop data
+//! read p −0.4 % but K +2.5 %; with the beam mode off K reads −0.2 %, with the dry friction
+//! off −0.02 %. The same pair of switches explains the zero-mean experiment's worst seeds at
+//! `vary = 0.2` (3 and 4: p −6 %, every model misses the step's final velocity; with the mode
+//! off every seed reads K within 1.1 % and p within 3 %). The cause is the models' friction
+//! term: it enters the difference equation on its own (c·w(k), through 1/A(z)), while on the
+//! rig the friction torque acts where the input does and reaches the encoder through the
+//! mode, B(z)/A(z)·(u − Fc·sgn ω). With one-way rotation the two agree (a constant); when the
+//! friction reverses, the mode rings at each reversal and the linear part absorbs it.
 //!
 //! **Randomness** is ChaCha8 seeded with the seed on stream 0 ([`SIGNAL_STREAM`]): the binary
 //! sequence is drawn first, then the normal one (`rand_distr::StandardNormal`). Parameter
@@ -96,11 +113,12 @@ pub enum ExperimentKind {
 pub const HOLD_PD_GAIN_V_PER_COUNT: f64 = 0.002;
 /// Derivative gain of the holding PD, V per count of change per sample (ζ ≈ 0.6 on G1).
 pub const HOLD_PD_DERIVATIVE_V_PER_COUNT: f64 = 0.015;
-/// The closed-loop experiment adds the zero-mean test signals times this: small enough that the
-/// command never clips at ±4 V on the default rig and on rigs varied by 20 %, seeds 1–10 (at 2
-/// the binary experiment clipped 1 to 22 samples of each; a clipped sample hides the test
-/// signal from the indirect method).
-pub const CLOSED_LOOP_TEST_SCALE: f64 = 1.5;
+/// The closed-loop experiment adds the zero-mean test signals times this. Small enough that
+/// the velocity they add (about 220 counts/s RMS through the held loop, from its closed-loop
+/// transfer function) seldom reverses the reference's legs; measured on the default rig, seed
+/// 0: at 0.3, 0.5, 0.8 and 1.0 the recommended model's K read +2.1, +2.5, +2.7 and +2.9 % and
+/// its p +4.5, −0.4, −4.5 and −5.7 %; at 1.5 and held at 0 (no reference) p read +205 %.
+pub const CLOSED_LOOP_TEST_SCALE: f64 = 0.5;
 /// Amplitude of the zero-mean random binary sequence, V.
 pub const ZERO_MEAN_BINARY_V: f64 = 1.0;
 /// Standard deviation of the zero-mean normal sequence, V (clipped at ±3σ).
@@ -160,17 +178,57 @@ pub fn closed_loop_feedback() -> Feedback {
     }
 }
 
-/// The beam held at 0 by the PD of the module doc, with `test_v` added to its command: the
-/// commands sent and the encoder readings.
-fn run_closed_loop(rig: &RigParameters, test_v: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+/// The reference of the closed-loop experiment's `binary` and `normal` runs, counts: straight
+/// legs from 0 to +[`SWEEP_REFERENCE_COUNTS`], then between ± that, at the speeds of
+/// [`SWEEP_SPEEDS_COUNTS_PER_S`] in turn (module doc).
+///
+/// ```
+/// use servolab::lab::experiment::sweep_reference;
+/// let r = sweep_reference(501, 0.04);
+/// assert_eq!((r[0], r[25], r[50]), (0.0, 1000.0, -1000.0)); // 1000 counts/s, then 2000
+/// assert!(r.iter().all(|r| r.abs() <= 1000.0));
+/// ```
+pub fn sweep_reference(samples: usize, sample_time_s: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(samples);
+    let speeds = SWEEP_SPEEDS_COUNTS_PER_S;
+    let (mut r, mut target, mut leg) = (0.0_f64, SWEEP_REFERENCE_COUNTS, 0);
+    for _ in 0..samples {
+        out.push(r);
+        let step = speeds[leg % speeds.len()] * sample_time_s;
+        if (target - r).abs() <= step {
+            r = target;
+            target = -target;
+            leg += 1;
+        } else {
+            r += step * (target - r).signum();
+        }
+    }
+    out
+}
+
+/// Amplitude of the closed-loop experiment's reference legs, counts (the beam's response to
+/// the test signal and the tracking lag add up to about 320 counts more: at most 1317 counts
+/// on the default rig and rigs varied by 20 %, seeds 1–10).
+pub const SWEEP_REFERENCE_COUNTS: f64 = 1000.0;
+/// Speeds of the reference legs in turn, counts/s: four speeds, so the steady command
+/// p·v/K + Fc·sgn(v) of each leg separates the viscous pole p from the Coulomb level Fc.
+pub const SWEEP_SPEEDS_COUNTS_PER_S: [f64; 4] = [1000.0, 2000.0, 600.0, 1400.0];
+
+/// The beam made to follow `reference` by the PD of the module doc, e = r − y, with `test_v`
+/// added to its command: the commands sent and the encoder readings.
+fn run_closed_loop(
+    rig: &RigParameters,
+    reference: &[f64],
+    test_v: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let mut plant = Rig::new(rig)?;
     let pd = hold_controller().difference_equation();
     let mut previous_error = 0.0;
     let mut u = Vec::with_capacity(test_v.len());
     let mut y = Vec::with_capacity(test_v.len());
-    for &s in test_v {
+    for (&s, &r) in test_v.iter().zip(reference) {
         let counts = plant.encoder_counts();
-        let error = -counts;
+        let error = r - counts;
         let command = (pd.b[0] * error + pd.b[1] * previous_error + s)
             .clamp(-CLOSED_LOOP_COMMAND_LIMIT_V, CLOSED_LOOP_COMMAND_LIMIT_V);
         previous_error = error;
@@ -212,7 +270,12 @@ pub fn run_experiments_of(
                     CLOSED_LOOP_TEST_SCALE
                 };
                 let test: Vec<f64> = signal.iter().map(|s| scale * s).collect();
-                run_closed_loop(rig, &test)?
+                let reference = if name == "step" {
+                    vec![0.0; n]
+                } else {
+                    sweep_reference(n, t)
+                };
+                run_closed_loop(rig, &reference, &test)?
             }
             _ if name == "step" => {
                 let y = simulate_open_loop(rig, &signal)?;
