@@ -47,6 +47,9 @@ struct DesignReport<'a> {
     sensitivity_peak: f64,
     /// Every specification the design misses (`[]`: none).
     missed_specs: Vec<show::Flag>,
+    /// Tuned: why `servolab run` may give another design of this form, in a sentence.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    differs_from_run: Option<&'a str>,
     files: [String; 2],
 }
 
@@ -83,8 +86,54 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
         loop_options: LoopOptions::default(),
         load_step_v: args.load_step_v,
     };
-    let mut outcome = design_stage(args, kind, &inputs)?;
+    let (mut outcome, tuned_with) = design_stage(args, kind, &inputs)?;
+    let differs = tuned_with
+        .map(|options| super::design_vs_run::why_it_differs(kind, &options, inputs.models.len()));
     let missed = judge(args, &inputs, &mut outcome)?;
+    write_files(args, transaction, &outcome, &plant, [&m_path, &json_path])?;
+    let evaluation = &outcome.predicted;
+    let controller = evaluation.controller;
+    let mut out = std::io::stdout().lock();
+    let files = [
+        m_path.display().to_string(),
+        json_path.display().to_string(),
+    ];
+    if args.json {
+        let report = DesignReport {
+            kind,
+            controller: &controller,
+            bandwidth: &bandwidth,
+            analytic: outcome.analytic.as_ref(),
+            tuning: outcome.tuning.as_ref(),
+            evaluation,
+            sensitivity_peak: outcome
+                .score
+                .as_ref()
+                .map_or(f64::NAN, |s| s.sensitivity_peak),
+            missed_specs: show::flags(&missed),
+            differs_from_run: differs.as_deref(),
+            files,
+        };
+        serde_json::to_writer(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_text(&mut out, &outcome, &missed, &files)?;
+        if let Some(why) = &differs {
+            writeln!(out, "vs run      {why}")?;
+        }
+    }
+    Ok(())
+}
+
+/// The `.m` and JSON files of `outcome` on `plant`, written at `paths` in one transaction; a
+/// design that diverges on the reference is an error and writes nothing.
+fn write_files(
+    args: &DesignArgs,
+    transaction: OutputTransaction,
+    outcome: &DesignOutcome,
+    plant: &TransferFunction<Discrete>,
+    paths: [&Path; 2],
+) -> Result<()> {
     let evaluation = &outcome.predicted;
     let controller = evaluation.controller;
     let (Some(rms), Some(peak), Some(chatter)) = (
@@ -107,39 +156,13 @@ fn design_into(args: &DesignArgs, transaction: OutputTransaction) -> Result<()> 
         outcome.rule.clone(),
     )
     .to_json();
-    let names = [file_name(&m_path)?, file_name(&json_path)?];
+    let names = [file_name(paths[0])?, file_name(paths[1])?];
     transaction
         .commit([
             (Path::new(&names[0]), m_text.as_bytes()),
             (Path::new(&names[1]), json_text.as_bytes()),
         ])
-        .with_context(|| format!("cannot write into {}", args.output_dir.display()))?;
-    let mut out = std::io::stdout().lock();
-    let files = [
-        m_path.display().to_string(),
-        json_path.display().to_string(),
-    ];
-    if args.json {
-        let report = DesignReport {
-            kind,
-            controller: &controller,
-            bandwidth: &bandwidth,
-            analytic: outcome.analytic.as_ref(),
-            tuning: outcome.tuning.as_ref(),
-            evaluation,
-            sensitivity_peak: outcome
-                .score
-                .as_ref()
-                .map_or(f64::NAN, |s| s.sensitivity_peak),
-            missed_specs: show::flags(&missed),
-            files,
-        };
-        serde_json::to_writer(&mut out, &report)?;
-        writeln!(out)?;
-    } else {
-        print_text(&mut out, &outcome, &missed, &files)?;
-    }
-    Ok(())
+        .with_context(|| format!("cannot write into {}", args.output_dir.display()))
 }
 
 /// Scores the design over the model set as the pipeline does (the tuner's score of a tuned
@@ -172,21 +195,22 @@ fn judge(
     ))
 }
 
-/// The pipeline's design stage for one form: the same placement and tuning as `servolab run`.
+/// The pipeline's design stage for one form: the same placement and tuning as `servolab run`;
+/// a tuned design comes with the tuner's options.
 fn design_stage(
     args: &DesignArgs,
     kind: ControllerKind,
     inputs: &DesignInputs<'_>,
-) -> Result<DesignOutcome> {
+) -> Result<(DesignOutcome, Option<TuneOptions>)> {
     if args.tune {
         let options = tune_options(args, kind, inputs)?;
         let show = !args.json && std::io::stderr().is_terminal();
         match design_by_tuning(inputs, &options, &Bars::new(show, false))? {
-            Ok(outcome) => Ok(outcome),
+            Ok(outcome) => Ok((outcome, Some(options))),
             Err(failure) => bail!("{}", failure.reason),
         }
     } else {
-        Ok(design_by_placement(inputs, kind)?)
+        Ok((design_by_placement(inputs, kind)?, None))
     }
 }
 

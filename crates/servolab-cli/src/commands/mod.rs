@@ -3,6 +3,7 @@
 mod bode;
 mod data;
 mod design;
+mod design_vs_run;
 mod grade;
 mod identify;
 mod lab;
