@@ -300,6 +300,37 @@ fn check_report(html: &str, library: &servolab::pipeline::RunResult) {
         summary.contains(&sentence),
         "'{sentence}' not in: {summary}"
     );
+    // The summary table flags, for each submitted design, exactly the misses summary.json's
+    // `missed_specs` holds (one check for both), each in the report's words.
+    let rows: Vec<Vec<String>> = doc
+        .select(&select("section#summary table tr"))
+        .skip(1)
+        .map(|tr| {
+            tr.select(&select("td"))
+                .map(|td| td.text().collect::<String>())
+                .collect()
+        })
+        .collect();
+    let submitted: Vec<_> = library
+        .summary()
+        .designs
+        .into_iter()
+        .filter(|d| d.submitted && d.kind != servolab::pipeline::DesignKind::StateSpace)
+        .collect();
+    assert_eq!(rows.len(), submitted.len(), "{rows:?}");
+    for (cells, row) in rows.iter().zip(&submitted) {
+        let cell = cells.last().unwrap();
+        if row.missed_specs.is_empty() {
+            assert_eq!(cell, "none", "{:?}: {cell}", row.kind);
+            continue;
+        }
+        let items: Vec<&str> = cell.trim_start_matches("✗ ").split("; ").collect();
+        assert_eq!(items.len(), row.missed_specs.len(), "{cell}");
+        for (item, m) in items.iter().zip(&row.missed_specs) {
+            let words = servolab_report::specs::words(m);
+            assert!(item.starts_with(&words), "'{item}' is not '{words}'");
+        }
+    }
     // Every model's "physically sensible" and "residuals in words" sentences (computed by the
     // core) are printed in the selection section.
     let selection: String = doc

@@ -244,6 +244,17 @@ fn write_m(dir: &Path, name: &str, controller: Controller) {
     .unwrap();
 }
 
+/// The grade of `file` in `grade --json`'s output.
+fn grade_of(v: &Value, file: &str) -> Value {
+    v["grades"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|g| g["file"] == file)
+        .unwrap()
+        .clone()
+}
+
 #[test]
 fn grade_marks_a_beam_that_never_moves_as_failing_and_lists_missed_specs() {
     let dir = tempfile::tempdir().unwrap();
@@ -251,15 +262,7 @@ fn grade_marks_a_beam_that_never_moves_as_failing_and_lists_missed_specs() {
     write_m(dir.path(), "ablead.m", servolab::brief::default_lead());
     write_m(dir.path(), "acpd.m", Controller::Pd { b: -0.85, k: 0.15 });
     let v = json(&run_ok(&["grade", "--json", dir.path().to_str().unwrap()]));
-    let grade = |file: &str| {
-        v["grades"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|g| g["file"] == file)
-            .unwrap()
-            .clone()
-    };
+    let grade = |file: &str| grade_of(&v, file);
     let still = grade("aap.m");
     assert!(
         still["verdict"]
@@ -282,4 +285,45 @@ fn grade_marks_a_beam_that_never_moves_as_failing_and_lists_missed_specs() {
     assert!(line(&text, "aap.m").contains("✗ MISSED: the beam never moves"));
     assert!(!line(&text, "ablead.m").contains("MISSED"), "{text}");
     assert!(line(&text, "acpd.m").contains("% of samples saturated > 5 %"));
+}
+
+/// `grade`'s `saturates` verdict is the saturation specification's miss (more than 5 % of the
+/// samples), not any clipped sample: a PD clipped on one sample of the 126 (0.8 %) is graded on
+/// its RMS, a hot PD clipped on far more is `saturates`, and each verdict agrees with its
+/// `missed_specs`.
+#[test]
+fn grade_saturates_only_over_the_five_percent_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    write_m(dir.path(), "adpd.m", Controller::Pd { b: -0.85, k: 0.08 });
+    write_m(dir.path(), "aepd.m", Controller::Pd { b: -0.85, k: 0.15 });
+    let v = json(&run_ok(&["grade", "--json", dir.path().to_str().unwrap()]));
+    let grade = |file: &str| grade_of(&v, file);
+    let few = grade("adpd.m");
+    let n = reference_samples();
+    let clipped = few["saturated_fraction"].as_f64().unwrap() * n;
+    assert!(
+        (1.0..=0.05 * n).contains(&clipped.round()),
+        "{clipped} clipped samples: {few}"
+    );
+    let verdict = few["verdict"].as_str().unwrap();
+    assert!(!verdict.starts_with("saturates"), "{few}");
+    assert!(!missed(&few).contains(&"saturation".to_string()), "{few}");
+    let many = grade("aepd.m");
+    let fraction = many["saturated_fraction"].as_f64().unwrap();
+    assert!(fraction > 0.05, "{many}");
+    assert!(
+        many["verdict"].as_str().unwrap().starts_with("saturates ("),
+        "{many}"
+    );
+    let s = entry(&many, "saturation");
+    assert_eq!(s["value"].as_f64().unwrap(), fraction);
+    assert_eq!(s["limit"].as_f64().unwrap(), 0.05);
+}
+
+/// The brief's reference has 126 samples (DOMAIN.md), counted here from the trajectory.
+fn reference_samples() -> f64 {
+    build_trajectory(&TrajectorySpec::brief(), servolab::brief::time_base())
+        .unwrap()
+        .position_counts
+        .len() as f64
 }

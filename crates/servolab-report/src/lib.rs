@@ -10,6 +10,7 @@
 //! - [`html`]: the page model (sections, tables, figures, collapsible parts) → HTML text;
 //! - [`diagram`]: the block diagram of the brief's loop as SVG;
 //! - [`run`]: the report of `servolab run` ([`render_run`]);
+//! - [`specs`]: the missed specifications (the core's one check) in words, with what to try;
 //! - [`single`]: the report's figures for one controller (the CLI's `--svg`, the studio).
 
 #![warn(missing_docs)]
@@ -21,6 +22,7 @@ pub mod html;
 pub mod plot;
 pub mod run;
 pub mod single;
+pub mod specs;
 
 pub use error::{ReportError, Result};
 pub use run::{RunReport, render_run};

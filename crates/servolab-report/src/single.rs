@@ -29,6 +29,7 @@ use serde::Serialize;
 use servolab::controller::{Controller, ControllerKind};
 use servolab::design::evaluate::{BodeData, DesignEvaluation, evaluate_design};
 use servolab::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
+use servolab::design::specs::{SpecFigures, SpecLimits, missed_specs};
 use servolab::design::targets::{ZPlaneGrid, default_z_plane_grid};
 use servolab::design::tune::{Constraints, Score, TuneOptions, score_design};
 use servolab::design::verdict::hold_error_counts;
@@ -46,8 +47,8 @@ use crate::plot::{AxisTransform, Plot, axis_transform, render_panels, thinned};
 use crate::run::design::{
     RootLocusView, bode_plots, figures_rows, root_locus_plot, run_plots, step_plot,
 };
-pub use crate::run::summary::Miss;
-use crate::run::summary::{SpecInputs, misses_of};
+pub use crate::specs::Miss;
+use crate::specs::{MissContext, in_words};
 
 /// The panels of one figure and how many go to a row.
 #[derive(Debug, Clone, PartialEq)]
@@ -321,15 +322,23 @@ impl Analysis {
         rows
     }
 
-    /// Every specification the design misses (the report's checks).
+    /// Every specification the design misses (the core's one check,
+    /// [`servolab::design::specs::missed_specs`], under this analysis's constraints), in words.
     pub fn misses(&self) -> Vec<Miss> {
-        misses_of(&SpecInputs {
-            constraints: &self.constraints,
-            predicted: &self.evaluation,
-            score: self.score.as_ref(),
-            lab: self.lab.as_ref(),
-            lab_name: &self.rig_name,
-            tuned_exists: false,
-        })
+        let figures = SpecFigures::of_design(
+            &self.evaluation,
+            self.score.as_ref(),
+            self.lab.as_ref(),
+            &self.reference.position_counts,
+        );
+        let missed = missed_specs(&figures, &SpecLimits::from_constraints(&self.constraints));
+        in_words(
+            &missed,
+            &MissContext {
+                constraints: &self.constraints,
+                lab_name: self.lab.as_ref().map(|_| self.rig_name.as_str()),
+                tuned_exists: false,
+            },
+        )
     }
 }

@@ -119,13 +119,13 @@ fn ensemble_choice_is_the_worst_case(result: &servolab::pipeline::RunResult) {
             .find(|r| r.submitted && r.kind == DesignKind::Form(d.kind))
             .unwrap();
         assert_eq!(
-            row.missed_specifications
+            row.missed_specs
                 .iter()
-                .any(|m| m.starts_with("PM ")),
+                .any(|m| m.spec == servolab::design::specs::Spec::PhaseMargin),
             pm < 40.0,
             "{}: PM {pm}, {:?}",
             d.kind,
-            row.missed_specifications
+            row.missed_specs
         );
     }
 }

@@ -8,14 +8,18 @@
 //! - `hit the bumpers` — the beam travelled beyond the travel limit;
 //! - `beam never moves` — the lab RMS is within 1 % of the reference's own RMS (the error
 //!   is the reference: the command stayed below the friction's breakaway level); failing;
-//! - `saturates` — the controller asked for more than the command limit at some sample;
+//! - `saturates` — the controller asked for more than the command limit on more than 5 % of
+//!   the samples (the saturation specification's limit; a few clipped samples are not a
+//!   verdict);
 //! - `worse than predicted` — lab RMS above (1 + tolerance) × the RMS the file states;
 //! - `no prediction` — the file states no RMS;
 //! - `ok` — otherwise.
 //!
 //! Beside the verdict, every specification the run misses on the rig
-//! ([`servolab::design::specs`]: chatter, more than 5 % of samples saturated, peak |v|, a beam
-//! that never moves) is listed, in the table and as `missed_specs` in `--json`.
+//! ([`servolab::design::specs`]: chatter, more than 5 % of samples saturated, peak |v|, the
+//! bumpers, a beam that never moves) is listed, in the table and as `missed_specs` in `--json`;
+//! the verdicts `hit the bumpers`, `beam never moves` and `saturates` are those misses, so the
+//! verdict and the flags follow one rule.
 //!
 //! A folder with no `.m` file, or that cannot be read, is an error (exit 2); unreadable files
 //! are rows of the table, not errors, so one bad submission does not stop the grading.
@@ -26,7 +30,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use servolab::controller::Controller;
-use servolab::design::specs::{MissedSpec, SpecLimits};
+use servolab::design::specs::{MissedSpec, Spec, SpecLimits, misses};
 use servolab::export::controller_files::MFile;
 use servolab::lab::evaluate::{EvaluationOptions, evaluate_on_rig};
 use servolab::lab::rig::RigParameters;
@@ -161,12 +165,11 @@ fn grade(
         .with_context(|| format!("cannot evaluate {name} on the rig"))?;
     let m = lab.metrics;
     let diverged = !(m.rms_error_counts.is_finite() && m.peak_command_v.is_finite());
-    let missed = show::run_specs(&m, reference, limits);
+    let missed = show::run_specs(&m, Some(lab.travel.exceeded), reference, limits);
     let verdict = verdict(
         diverged,
-        lab.travel.exceeded,
         &m,
-        reference,
+        &missed,
         file.predicted_rms_error_counts,
         tolerance,
     );
@@ -208,32 +211,34 @@ fn refused(name: String, file: &MFile, e: &anyhow::Error) -> Grade {
     }
 }
 
-/// The verdict of the module doc, for a file that was read and run.
+/// The verdict of the module doc, for a file that was read and run; `missed` are the run's
+/// missed specifications ([`show::run_specs`]), whose bumpers, beam-moves and saturation misses
+/// are the verdicts of the same names.
 fn verdict(
     diverged: bool,
-    hit_bumpers: bool,
     m: &servolab::simulate::LoopMetrics,
-    reference: &[f64],
+    missed: &[MissedSpec],
     predicted: Option<f64>,
     tolerance: f64,
 ) -> String {
     if diverged {
         "diverged".to_string()
-    } else if hit_bumpers {
+    } else if misses(missed, Spec::Travel).is_some() {
         "hit the bumpers".into()
-    } else if servolab::design::verdict::beam_never_moves(m, reference) {
+    } else if let Some(still) = misses(missed, Spec::BeamMoves) {
         format!(
             "beam never moves (failing): lab RMS {} counts is within 1 % of the reference's \
              own RMS {} counts; the command (peak |v| {} V) stays below the friction's breakaway",
-            show::number(m.rms_error_counts, 5),
-            show::number(
-                servolab::design::verdict::reference_rms_counts(reference),
-                5
-            ),
+            show::number(still.value, 5),
+            show::number(still.limit, 5),
             show::number(m.peak_command_v, 3)
         )
-    } else if m.saturated_fraction > 0.0 {
-        "saturates".into()
+    } else if let Some(s) = misses(missed, Spec::Saturation) {
+        format!(
+            "saturates ({} % of the samples, over {} %)",
+            show::number(100.0 * s.value, 3),
+            show::number(100.0 * s.limit, 3)
+        )
     } else {
         match predicted {
             None => "no prediction".into(),
@@ -265,6 +270,7 @@ fn grade_state_space(
         }
     };
     let m = lab.metrics;
+    let missed = show::run_specs(&m, Some(lab.travel.exceeded), reference, limits);
     Grade {
         file: name,
         kind: "ss".into(),
@@ -274,18 +280,11 @@ fn grade_state_space(
         peak_command_v: Some(m.peak_command_v),
         saturated_fraction: Some(m.saturated_fraction),
         hit_bumpers: Some(lab.travel.exceeded),
-        verdict: verdict(
-            false,
-            lab.travel.exceeded,
-            &m,
-            reference,
-            predicted,
-            tolerance,
-        ),
+        verdict: verdict(false, &m, &missed, predicted, tolerance),
         missed_specs: Vec::new(),
         missed_words: Vec::new(),
     }
-    .with_missed(&show::run_specs(&m, reference, limits))
+    .with_missed(&missed)
 }
 
 /// The row of a file that could not be read.
@@ -332,7 +331,7 @@ fn print_table(out: &mut impl Write, source: &str, grades: &[Grade]) -> Result<(
     writeln!(
         out,
         "(RMS in counts; peak |v| is the largest command asked for, V; the specifications \
-         checked on the rig: chatter, saturation, peak |v|, the beam moves)"
+         checked on the rig: chatter, saturation, peak |v|, the bumpers, the beam moves)"
     )?;
     Ok(())
 }

@@ -212,7 +212,12 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
     let lab = evaluate_on_rig(&rig, &controller, &reference, &options)
         .context("cannot evaluate the controller on the rig")?;
     let source = format!("{source}{}", describe_variation(&args.rig));
-    let missed = show::run_specs(&lab.metrics, &reference, &show::limits_for(args.limit_v));
+    let missed = show::run_specs(
+        &lab.metrics,
+        Some(lab.travel.exceeded),
+        &reference,
+        &show::limits_for(args.limit_v),
+    );
     write_rig_figure(args, &lab.controller.kind().to_string(), &lab.samples)?;
     let mut out = std::io::stdout().lock();
     if args.json {
@@ -241,8 +246,7 @@ fn evaluate(args: &LabEvaluateArgs) -> Result<()> {
 }
 
 /// The specifications checked on the rig, in words (the rig has no model: no margins).
-const RIG_SPECS: &str =
-    "chatter, saturation, peak |v|, the beam moves; margins and Ms need a model: `servolab design`";
+const RIG_SPECS: &str = "chatter, saturation, peak |v|, the bumpers, the beam moves; margins and Ms need a model: `servolab design`";
 
 /// `lab evaluate` of a Part II file (`<initials>ss….m`).
 fn evaluate_state_space(
@@ -259,7 +263,12 @@ fn evaluate_state_space(
     let lab = super::statespace::evaluate_state_space_file(path, &file.design, rig, &options)?;
     let structure = servolab::statespace::mfile::structure_text(&file.design);
     let reference = lab.samples.reference_counts.clone();
-    let missed = show::run_specs(&lab.metrics, &reference, &show::limits_for(args.limit_v));
+    let missed = show::run_specs(
+        &lab.metrics,
+        Some(lab.travel.exceeded),
+        &reference,
+        &show::limits_for(args.limit_v),
+    );
     write_rig_figure(args, "state space", &lab.samples)?;
     let mut out = std::io::stdout().lock();
     if args.json {

@@ -9,7 +9,7 @@ use anyhow::Result;
 use serde::Serialize;
 use servolab::controller::Controller;
 use servolab::design::specs::{MissedSpec, Spec, SpecFigures, SpecLimits, missed_specs};
-use servolab::design::verdict::{NEVER_MOVES_TOLERANCE, reference_rms_counts};
+use servolab::design::verdict::reference_rms_counts;
 use servolab::lti::{Discrete, TransferFunction};
 use servolab::simulate::LoopMetrics;
 use servolab_report::format;
@@ -130,28 +130,10 @@ pub fn flags(missed: &[MissedSpec]) -> Vec<Flag> {
         .collect()
 }
 
-/// A missed specification in words, with its figure and limit: `PM 25° < 30°`.
+/// A missed specification in words, with its figure and limit: `PM 25° < 30°` (the
+/// report's words, [`servolab_report::specs::words`]).
 pub fn words(m: &MissedSpec) -> String {
-    let (v, l) = (m.value, m.limit);
-    match m.spec {
-        Spec::Stability => "the closed loop is unstable".into(),
-        Spec::GainMargin => format!("GM {} dB < {} dB", number(v, 3), number(l, 3)),
-        Spec::PhaseMargin => format!("PM {}° < {}°", number(v, 3), number(l, 3)),
-        Spec::SensitivityPeak => format!("Ms {} > {}", number(v, 3), number(l, 3)),
-        Spec::Chatter => format!("chatter {} V > {} V", number(v, 3), number(l, 3)),
-        Spec::Saturation => format!(
-            "{} % of samples saturated > {} %",
-            number(100.0 * v, 3),
-            number(100.0 * l, 3)
-        ),
-        Spec::PeakCommand => format!("peak |v| {} V > {} V", number(v, 3), number(l, 3)),
-        Spec::BeamMoves => format!(
-            "the beam never moves (RMS {} counts, within {} % of the reference's own {})",
-            number(v, 5),
-            number(100.0 * NEVER_MOVES_TOLERANCE, 3),
-            number(l, 5)
-        ),
-    }
+    servolab_report::specs::words(m)
 }
 
 /// `  ✗ MISSED: PM 25° < 30°` to end the line of the figure `spec` concerns, or nothing.
@@ -226,13 +208,20 @@ pub fn write_predicted(out: &mut impl Write, predicted: Option<f64>) -> Result<(
     Ok(())
 }
 
-/// The specifications of a run without a model (on the rig): chatter, saturation, peak |v|
-/// and the beam's travel, against `limits` with the command limit as the peak's.
-pub fn run_specs(m: &LoopMetrics, reference: &[f64], limits: &SpecLimits) -> Vec<MissedSpec> {
+/// The specifications of a run without a model (on the rig): chatter, saturation, peak |v|,
+/// the bumpers (`hit_bumpers`, a rig's run) and the beam's travel, against `limits` with the
+/// command limit as the peak's.
+pub fn run_specs(
+    m: &LoopMetrics,
+    hit_bumpers: Option<bool>,
+    reference: &[f64],
+    limits: &SpecLimits,
+) -> Vec<MissedSpec> {
     let figures = SpecFigures {
         chatter_v: Some(m.chatter_v),
         saturated_fraction: Some(m.saturated_fraction),
         peak_command_v: Some(m.peak_command_v),
+        hit_bumpers,
         rms_and_reference_rms_counts: Some((m.rms_error_counts, reference_rms_counts(reference))),
         ..SpecFigures::default()
     };

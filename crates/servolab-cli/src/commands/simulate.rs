@@ -182,6 +182,7 @@ impl LoopFigures {
             chatter_v: m.map(|m| m.chatter_v),
             saturated_fraction: m.map(|m| m.saturated_fraction),
             peak_command_v: m.map(|m| m.peak_command_v),
+            hit_bumpers: None,
             rms_and_reference_rms_counts: m
                 .map(|m| (m.rms_error_counts, reference_rms_counts(reference))),
         };

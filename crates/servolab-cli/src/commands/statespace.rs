@@ -212,6 +212,7 @@ pub fn run(args: &StatespaceArgs) -> Result<()> {
     report.design = design_name(&d, Some(gain));
     let missed = show::run_specs(
         &run.metrics,
+        None,
         &reference.position_counts,
         &show::limits_for(args.limit_v),
     );

@@ -44,98 +44,38 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     Ok(Section::new("designs", "The designs", blocks))
 }
 
-/// The brief's counter-examples in sentences from their figures: P at the target's ωn (how
-/// little damping P leaves there and what that does), P at the asked-for ζ (what its low gain
-/// does on the rig), and the best damping PI reaches.
+/// The brief's counter-examples in the core's sentences ([`DesignOutcome::choice`], made from
+/// their figures by `servolab::pipeline::counter_examples`, as `summary.json` has them): P at
+/// the asked-for ζ, the lightly damped P (at the target's ωn when a stable P reaches it), and
+/// the best damping PI reaches.
 fn counter_example_words(r: &RunResult) -> Option<String> {
     let placed = |kind: ControllerKind| {
         r.designs
             .iter()
-            .find(|d| d.kind == kind && d.method == DesignMethod::PolePlacement)
+            .filter(move |d| d.kind == kind && d.method == DesignMethod::PolePlacement)
     };
-    let mut out = Vec::new();
-    if let Some(d) = r.counter_examples.first() {
-        out.push(p_at_frequency_words(r, d));
-    }
-    if let Some(d) = placed(ControllerKind::P) {
-        let k = d.predicted.controller.gain();
-        let on_rig = d.lab.as_ref().map_or(String::new(), |l| {
-            format!(
-                "; on the {} its RMS is {} counts: {}",
-                lab_label(r),
-                format::number(l.metrics.rms_error_counts, 4),
-                super::compare::cause(r, d)
-            )
-        });
-        out.push(format!(
-            "P at the asked-for ζ = {} needs the gain K = {} V/count{on_rig}.",
-            format::number(r.target.damping_ratio, 3),
-            format::number(k, 4)
-        ));
-    }
-    if let Some(d) = placed(ControllerKind::Pi)
-        && let Some(pole) = d.predicted.dominant_pole
-    {
-        let asked = r.target.damping_ratio;
-        out.push(if pole.damping_ratio < asked - 0.005 {
-            format!(
-                "PI cannot reach ζ = {}: the best-damped stable gain of its root locus leaves the dominant pole at ζ = {} (ωn = {} rad/s), because its second integrator and the plant's take away the phase a well-damped pair needs.",
-                format::number(asked, 3),
-                format::number(pole.damping_ratio, 3),
-                format::number(pole.natural_frequency_rad_s, 3)
-            )
-        } else {
-            format!(
-                "PI reaches ζ = {} (ωn = {} rad/s) on this model.",
-                format::number(pole.damping_ratio, 3),
-                format::number(pole.natural_frequency_rad_s, 3)
-            )
-        });
-    }
-    (!out.is_empty()).then(|| format!("Counter-examples. {}", out.join(" ")))
-}
-
-/// P at the target's ωn: its damping, how long it rings, and its run on the rig.
-fn p_at_frequency_words(r: &RunResult, d: &DesignOutcome) -> String {
-    let p = &d.predicted;
-    let longest_move_s = r
-        .config
-        .trajectory
-        .segments
-        .iter()
-        .filter_map(|s| match s {
-            servolab::trajectory::Segment::Move { duration_s, .. } => Some(*duration_s),
-            servolab::trajectory::Segment::Hold { .. } => None,
-        })
-        .fold(0.0, f64::max);
-    let ring = p.dominant_pole.map_or(String::new(), |pole| {
-        let decay_s = 1.0 / (pole.damping_ratio * pole.natural_frequency_rad_s);
-        format!(
-            ": the closed-loop pair sits at ζ = {} (ωn = {} rad/s), so an oscillation decays to 1/e only after 1/(ζωn) = {} s{}",
-            format::number(pole.damping_ratio, 3),
-            format::number(pole.natural_frequency_rad_s, 4),
-            format::number(decay_s, 3),
-            if decay_s > longest_move_s {
-                format!(", longer than the reference's longest move ({} s)", format::number(longest_move_s, 3))
-            } else {
-                String::new()
-            }
+    let said = |d: &DesignOutcome, what: &str| {
+        let reason = d
+            .choice
+            .trim_start_matches("a counter-example: ")
+            .trim_start_matches("the lab does not implement this form; ");
+        format!("{} ({what}): {reason}.", d.kind.name().to_uppercase())
+    };
+    let out: Vec<String> = placed(ControllerKind::P)
+        .map(|d| said(d, "pole placement"))
+        .chain(
+            r.counter_examples
+                .iter()
+                .map(|d| said(d, "counter-example")),
         )
-    });
-    let on_rig = d.lab.as_ref().map_or(String::new(), |l| {
+        .chain(placed(ControllerKind::Pi).map(|d| said(d, "pole placement")))
+        .collect();
+    (!out.is_empty()).then(|| {
         format!(
-            "; on the {} {} counts with {} % of the samples saturated",
-            lab_label(r),
-            format::number(l.metrics.rms_error_counts, 4),
-            format::number(100.0 * l.metrics.saturated_fraction, 3)
+            "Counter-examples (the lab does not implement P or PI). {}",
+            out.join(" ")
         )
-    });
-    format!(
-        "P with the gain that puts the pair at the target's ωn, K = {} V/count{ring}. It predicts an RMS of {} counts with a peak command of {} V{on_rig}.",
-        format::number(p.controller.gain(), 4),
-        format::optional(p.rms_error_counts, 4),
-        format::optional(p.peak_command_v, 3)
-    )
+    })
 }
 
 fn design_block(
@@ -300,7 +240,7 @@ fn summary_line(
     r: &RunResult,
     d: &DesignOutcome,
     name: &str,
-    missed: &[super::summary::Miss],
+    missed: &[crate::specs::Miss],
 ) -> String {
     let p = &d.predicted;
     let lab = d.lab.as_ref().map_or(String::new(), |l| {

@@ -2,16 +2,15 @@
 //! controllers with every missed specification flagged, the files to hand in and what to try
 //! next. Each sentence is made from the figures of the table beside it.
 
-use servolab::design::evaluate::DesignEvaluation;
-use servolab::design::tune::{Constraints, Score};
+use servolab::design::specs::SpecLimits;
 use servolab::export::controller_files::{DesignMethod, MFile};
 use servolab::identify::structure::{Method, Variant};
-use servolab::lab::evaluate::LabEvaluation;
 use servolab::pipeline::{CONTROLLERS_FOLDER, DataSource, DesignOutcome, LabRig, RunResult};
 
 use super::{lab_label, lab_rig_name};
 use crate::format;
 use crate::html::{Block, Section, Table};
+use crate::specs::{Miss, MissContext, in_words};
 
 /// The line under the title: where the data came from and what the lab figures are.
 pub(super) fn lead(r: &RunResult) -> String {
@@ -42,190 +41,25 @@ pub(super) fn lead(r: &RunResult) -> String {
     format!("servolab {}. {data} {lab}", r.version)
 }
 
-/// A specification a design misses, in words, with what to try.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Miss {
-    /// What is missed, with the figure and the limit: "PM 34.4° < 40°".
-    pub what: String,
-    /// What to try.
-    pub advice: String,
-}
-
-/// What the specification checks read: the constraints, the predicted figures, the score over
-/// the model set and the rig's run.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct SpecInputs<'a> {
-    /// The limits.
-    pub constraints: &'a Constraints,
-    /// The figures on the chosen model.
-    pub predicted: &'a DesignEvaluation,
-    /// The figures over the model set (Ms).
-    pub score: Option<&'a Score>,
-    /// The run on the rig.
-    pub lab: Option<&'a LabEvaluation>,
-    /// What the rig is called.
-    pub lab_name: &'a str,
-    /// Whether a tuned design of this form exists (the advice names it).
-    pub tuned_exists: bool,
-}
-
-/// Every specification `d` misses: stability, peak command, margins and chatter on the chosen
-/// model (the tuners' constraints), and the beam's travel on the rig.
+/// Every specification `d` misses ([`DesignOutcome::missed_specs`], the core's one check,
+/// with the run's limits), in words with what to try.
 pub(super) fn misses(r: &RunResult, d: &DesignOutcome) -> Vec<Miss> {
-    misses_of(&SpecInputs {
-        constraints: &r.config.design.constraints,
-        predicted: &d.predicted,
-        score: d.score.as_ref(),
-        lab: d.lab.as_ref(),
-        lab_name: lab_rig_name(r),
-        tuned_exists: r
-            .designs
-            .iter()
-            .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned),
-    })
-}
-
-/// Every specification missed by the figures of `s` (as [`misses`]).
-pub(crate) fn misses_of(s: &SpecInputs<'_>) -> Vec<Miss> {
-    let mut out = Vec::new();
-    loop_misses(s, &mut out);
-    robustness_and_rig_misses(s, &mut out);
-    out
-}
-
-/// Adds a miss with its advice.
-fn push_miss(out: &mut Vec<Miss>, what: String, advice: &str) {
-    out.push(Miss {
-        what,
-        advice: advice.into(),
-    });
-}
-
-/// The misses of the loop on the chosen model: stability, peak command, GM and PM.
-fn loop_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
-    let c = s.constraints;
-    let p = s.predicted;
-    if !p.margins.closed_loop_stable {
-        push_miss(
-            out,
-            "closed loop unstable".into(),
-            "lower K, or move the zeros so the locus stays inside the unit circle",
-        );
-    }
-    if let Some(peak) = p.peak_command_v
-        && peak > c.max_peak_command_v
-    {
-        push_miss(
-            out,
-            format!(
-                "peak |v| {} V > {} V",
-                format::number(peak, 3),
-                format::number(c.max_peak_command_v, 3)
-            ),
-            "lower K or ωn: the command saturates",
-        );
-    }
-    if let Some(gm) = p.margins.gain_margin
-        && gm.gain_margin_db.abs() < c.min_gain_margin_db
-    {
-        push_miss(
-            out,
-            format!(
-                "GM {} dB < {} dB",
-                format::number(gm.gain_margin_db.abs(), 3),
-                format::number(c.min_gain_margin_db, 3)
-            ),
-            "lower K, or add phase lead at the phase crossover",
-        );
-    }
-    if let Some(pm) = p.margins.phase_margin
-        && pm.phase_margin_deg < c.min_phase_margin_deg
-    {
-        push_miss(
-            out,
-            format!(
-                "PM {}° < {}°",
-                format::number(pm.phase_margin_deg, 3),
-                format::number(c.min_phase_margin_deg, 3)
-            ),
-            if s.tuned_exists {
-                "raise ζ or lower ωn of the target, or take the tuned design of this form"
-            } else {
-                "raise ζ or lower ωn of the target, or tune this form ([design] tuned_forms)"
-            },
-        );
-    }
-    let spec = servolab::design::verdict::SPEC_MIN_PHASE_MARGIN_DEG;
-    if let Some(pm) = p.margins.phase_margin
-        && pm.phase_margin_deg >= c.min_phase_margin_deg
-        && pm.phase_margin_deg < spec
-    {
-        push_miss(
-            out,
-            format!(
-                "PM {}° < {}°",
-                format::number(pm.phase_margin_deg, 3),
-                format::number(spec, 3)
-            ),
-            "the lab asks PM ≥ 40° and the tuners are held to 30°: set [design.constraints] \
-             min_phase_margin_deg = 40 to tune for it, and compare the lab RMS",
-        );
-    }
-}
-
-/// The misses of robustness and on the rig: chatter, Ms over the model set, saturation on the rig,
-/// the bumpers.
-fn robustness_and_rig_misses(s: &SpecInputs<'_>, out: &mut Vec<Miss>) {
-    let c = s.constraints;
-    let p = s.predicted;
-    if let Some(chatter) = p.chatter_v
-        && chatter > c.max_chatter_v
-    {
-        push_miss(
-            out,
-            format!(
-                "chatter {} V > {} V",
-                format::number(chatter, 3),
-                format::number(c.max_chatter_v, 3)
-            ),
-            "lower the high-frequency gain (a smaller K or a lead zero nearer z = 1)",
-        );
-    }
-    if let Some(score) = s.score
-        && score.sensitivity_peak > c.max_sensitivity_peak
-    {
-        push_miss(
-            out,
-            format!(
-                "Ms {} > {} over the model set",
-                format::number(score.sensitivity_peak, 3),
-                format::number(c.max_sensitivity_peak, 3)
-            ),
-            "lower K or add phase lead where |1 + DG| is smallest (often at the beam mode)",
-        );
-    }
-    if let Some(lab) = s.lab
-        && lab.metrics.saturated_fraction > servolab::pipeline::stages::MAX_LAB_SATURATED_FRACTION
-    {
-        push_miss(
-            out,
-            format!(
-                "{} % of samples saturated on the {} (limit 5 %)",
-                format::number(100.0 * lab.metrics.saturated_fraction, 3),
-                s.lab_name
-            ),
-            "lower K or ωn: the command hits the ±4 V limit",
-        );
-    }
-    if let Some(lab) = s.lab
-        && lab.travel.exceeded
-    {
-        push_miss(
-            out,
-            format!("the beam hit the bumpers on the {}", s.lab_name),
-            "lower the gain: the overshoot is larger than the beam's travel",
-        );
-    }
+    let constraints = &r.config.design.constraints;
+    let missed = d.missed_specs(
+        &SpecLimits::from_constraints(constraints),
+        &r.trajectory.position_counts,
+    );
+    in_words(
+        &missed,
+        &MissContext {
+            constraints,
+            lab_name: d.lab.as_ref().map(|_| lab_rig_name(r)),
+            tuned_exists: r
+                .designs
+                .iter()
+                .any(|t| t.kind == d.kind && t.method == DesignMethod::Tuned),
+        },
+    )
 }
 
 /// The chosen model in words: its structure, G(z) and its physical reading.
@@ -318,7 +152,7 @@ pub(super) fn section(r: &RunResult) -> Section {
             header: header.iter().map(|h| h.to_string()).collect(),
             rows,
             caption: format!(
-                "The submitted controller of each lab form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}° (the tuners are held to {}°), Ms ≤ {}, chatter ≤ {} V, at most 5 % of samples saturated on the rig.",
+                "The submitted controller of each lab form (predicted on the chosen model; peak |v| is the unclipped command). Specifications: stable, peak |v| ≤ {} V, GM ≥ {} dB, PM ≥ {}° (the tuners are held to {}°), Ms ≤ {}, chatter ≤ {} V, at most 5 % of samples saturated, off the bumpers and the beam moving on the rig.",
                 format::number(c.max_peak_command_v, 3),
                 format::number(c.min_gain_margin_db, 3),
                 format::number(

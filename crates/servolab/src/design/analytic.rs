@@ -40,8 +40,8 @@ use serde::Serialize;
 
 use crate::controller::{Controller, ControllerKind};
 use crate::design::root_locus::{
-    RootLocusOptions, closed_loop_poles, gains_for_damping, gains_for_frequency, pick_solution,
-    root_locus,
+    RootLocus, RootLocusOptions, closed_loop_poles, gains_for_damping, gains_for_frequency,
+    pick_solution, root_locus,
 };
 use crate::design::targets::PoleTarget;
 use crate::error::{Error, Result};
@@ -138,9 +138,7 @@ pub fn p_at_natural_frequency(
     natural_frequency_rad_s: f64,
 ) -> Result<AnalyticDesign> {
     let t = plant.sample_time_s();
-    let shape = Controller::P { k: 1.0 };
-    let loop_shape = Loop::unit_gain(&shape, plant)?.loop_gain().clone();
-    let locus = root_locus(&loop_shape, &RootLocusOptions::default())?;
+    let (shape, loop_shape, locus) = p_locus(plant)?;
     let solutions = gains_for_frequency(&loop_shape, &locus, natural_frequency_rad_s)?;
     let Some(pick) = solutions
         .iter()
@@ -175,6 +173,59 @@ pub fn p_at_natural_frequency(
         controller: shape.with_gain(pick.gain),
         placement_error: (pick.pole - target.z_plane_pole(t)).norm(),
     })
+}
+
+/// The counter-example a discrete P loop allows when no stable P reaches the target's ωn: P
+/// with the gain at which the closed-loop pair has the light damping `damping_ratio` (e.g.
+/// 0.02), stable and dominant, the largest such ωn ([`pick_solution`]): the loop rings, as the
+/// brief's "P at the target ωn" would, short of the gain at which the locus leaves the unit
+/// circle. Its [`AnalyticDesign::target`] is the pair it reaches.
+///
+/// ```
+/// use servolab::design::analytic::p_at_damping;
+/// let plant = servolab::brief::g1_zoh(0.04).unwrap();
+/// let d = p_at_damping(&plant, 0.02).unwrap();
+/// assert!((d.target.damping_ratio - 0.02).abs() < 1e-6);
+/// assert!(d.placement_error < 1e-6);
+/// ```
+///
+/// # Errors
+/// A damping the P locus never has with a stable, dominant pair.
+pub fn p_at_damping(
+    plant: &TransferFunction<Discrete>,
+    damping_ratio: f64,
+) -> Result<AnalyticDesign> {
+    let t = plant.sample_time_s();
+    let (shape, loop_shape, locus) = p_locus(plant)?;
+    let solutions = gains_for_damping(&loop_shape, &locus, damping_ratio)?;
+    let Some(pick) = pick_solution(&solutions, None) else {
+        return Err(fail(
+            ControllerKind::P,
+            "its root locus has no stable, dominant pair at this damping ratio",
+        ));
+    };
+    let target = PoleTarget::new(pick.damping_ratio, pick.natural_frequency_rad_s)?;
+    Ok(AnalyticDesign {
+        kind: ControllerKind::P,
+        target,
+        target_pole: target.z_plane_pole(t),
+        rule: format!(
+            "K from the root locus at ζ = {:.4}, where P leaves the pair at ωn = {:.4} rad/s",
+            pick.damping_ratio, pick.natural_frequency_rad_s
+        ),
+        controller: shape.with_gain(pick.gain),
+        placement_error: (pick.pole - target.z_plane_pole(t)).norm(),
+    })
+}
+
+/// The unit-gain P, its loop shape G(z) and the root locus over its gain.
+fn p_locus(
+    plant: &TransferFunction<Discrete>,
+) -> Result<(Controller, TransferFunction<Discrete>, RootLocus)> {
+    let shape = Controller::P { k: 1.0 };
+    let loop_shape = Loop::unit_gain(&shape, plant)?.loop_gain().clone();
+    let locus = root_locus(&loop_shape, &RootLocusOptions::default())?;
+    Ok((shape, loop_shape, locus))
 }
 
 /// The unit-gain shape of P or PI, whose K the root locus gives: P has no roots to place; PI's

@@ -6,12 +6,16 @@
 //! configuration's, whose defaults follow the brief: [`crate::brief::COMMAND_LIMIT_V`]), except
 //! that PM is held to at least the lab's 40° ([`super::verdict::SPEC_MIN_PHASE_MARGIN_DEG`])
 //! where the tuners allow 30°, so a tuned design between the two is flagged; the
-//! saturation limit is [`MAX_SATURATED_FRACTION`] and a beam that never moves is the RMS error
-//! within [`NEVER_MOVES_TOLERANCE`](super::verdict::NEVER_MOVES_TOLERANCE) of the reference's own RMS ([`super::verdict`]).
+//! saturation limit is [`MAX_SATURATED_FRACTION`], the beam must stay off the bumpers, and a
+//! beam that never moves is the RMS error within
+//! [`NEVER_MOVES_TOLERANCE`](super::verdict::NEVER_MOVES_TOLERANCE) of the reference's own RMS
+//! ([`super::verdict`]).
 //!
-//! A command passes the figures it has ([`SpecFigures`], `None` for one it has not got: `lab
-//! evaluate` has no model, so no margins) and gets back every [`MissedSpec`], with the figure
-//! and the limit, in the fixed order of [`Spec`].
+//! This is the one check: the CLI's commands, the pipeline (`summary.json`'s `missed_specs`)
+//! and the report all call [`missed_specs`]. A command passes the figures it has
+//! ([`SpecFigures`], `None` for one it has not got: `lab evaluate` has no model, so no margins;
+//! [`SpecFigures::of_design`] for a design evaluated on a model and perhaps on a rig) and gets
+//! back every [`MissedSpec`], with the figure and the limit, in the fixed order of [`Spec`].
 //!
 //! ```
 //! use servolab::design::specs::{Spec, SpecFigures, SpecLimits, missed_specs};
@@ -27,8 +31,10 @@
 
 use serde::Serialize;
 
-use super::tune::Constraints;
-use super::verdict::rms_is_the_reference;
+use super::evaluate::DesignEvaluation;
+use super::tune::{Constraints, Score};
+use super::verdict::{reference_rms_counts, rms_is_the_reference};
+use crate::lab::evaluate::LabEvaluation;
 
 /// Largest share of samples whose command may exceed the limit (5 %).
 pub const MAX_SATURATED_FRACTION: f64 = 0.05;
@@ -51,6 +57,8 @@ pub enum Spec {
     Saturation,
     /// Peak unclipped command |v| ≤ the maximum, volts.
     PeakCommand,
+    /// The beam stays within its travel, off the bumpers (value 0 when it hit them; limit 1).
+    Travel,
     /// The beam moves: the RMS error is not within [`NEVER_MOVES_TOLERANCE`](super::verdict::NEVER_MOVES_TOLERANCE) of the reference's
     /// own RMS (value the RMS error, limit the reference's RMS, counts).
     BeamMoves,
@@ -118,8 +126,38 @@ pub struct SpecFigures {
     pub saturated_fraction: Option<f64>,
     /// Peak unclipped command |v|, volts.
     pub peak_command_v: Option<f64>,
+    /// Whether the beam hit the bumpers (a run on a rig).
+    pub hit_bumpers: Option<bool>,
     /// RMS error over the reference, counts, and the reference's own RMS, counts.
     pub rms_and_reference_rms_counts: Option<(f64, f64)>,
+}
+
+impl SpecFigures {
+    /// The figures of a design: stability, margins, chatter and peak |v| on the model it was
+    /// evaluated on (`predicted`), Ms over the model set (`score`), and the saturation, the
+    /// bumpers and the beam's travel on the rig (`lab`; without a rig run, the saturation and
+    /// the RMS are the model's). `reference` is the trajectory, counts.
+    pub fn of_design(
+        predicted: &DesignEvaluation,
+        score: Option<&Score>,
+        lab: Option<&LabEvaluation>,
+        reference: &[f64],
+    ) -> Self {
+        let p = predicted;
+        let run = lab.map(|l| l.metrics).or(p.trajectory_run.metrics);
+        SpecFigures {
+            closed_loop_stable: Some(p.margins.closed_loop_stable),
+            gain_margin_db: p.margins.gain_margin.map(|g| g.gain_margin_db),
+            phase_margin_deg: p.margins.phase_margin.map(|m| m.phase_margin_deg),
+            sensitivity_peak: score.map(|s| s.sensitivity_peak),
+            chatter_v: p.chatter_v,
+            saturated_fraction: run.map(|m| m.saturated_fraction),
+            peak_command_v: p.peak_command_v,
+            hit_bumpers: lab.map(|l| l.travel.exceeded),
+            rms_and_reference_rms_counts: run
+                .map(|m| (m.rms_error_counts, reference_rms_counts(reference))),
+        }
+    }
 }
 
 /// A specification a design misses: its figure and the limit it should meet.
@@ -180,6 +218,7 @@ pub fn missed_specs(figures: &SpecFigures, limits: &SpecLimits) -> Vec<MissedSpe
             f.peak_command_v,
             limits.max_peak_command_v,
         ),
+        (f.hit_bumpers == Some(true)).then(|| missed(Spec::Travel, 0.0, 1.0)),
         never_moves,
     ]
     .into_iter()
@@ -210,6 +249,7 @@ mod tests {
             chatter_v: Some(l.max_chatter_v),
             saturated_fraction: Some(l.max_saturated_fraction),
             peak_command_v: Some(l.max_peak_command_v),
+            hit_bumpers: Some(false),
             rms_and_reference_rms_counts: Some((
                 583.21 * (1.0 + 1.1 * NEVER_MOVES_TOLERANCE),
                 583.21,
@@ -224,6 +264,7 @@ mod tests {
             chatter_v: Some(0.051),
             saturated_fraction: Some(0.051),
             peak_command_v: Some(f64::NAN),
+            hit_bumpers: Some(true),
             rms_and_reference_rms_counts: Some((583.21, 583.21)),
         };
         let missed: Vec<Spec> = missed_specs(&beyond, &l).iter().map(|m| m.spec).collect();
@@ -237,6 +278,7 @@ mod tests {
                 Spec::Chatter,
                 Spec::Saturation,
                 Spec::PeakCommand,
+                Spec::Travel,
                 Spec::BeamMoves,
             ]
         );

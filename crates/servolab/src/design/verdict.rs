@@ -89,58 +89,6 @@ pub fn hold_error_counts(samples: &LoopSamples, hold_s: f64) -> Option<f64> {
 /// so a design that meets the tuners' limit but not this one is flagged, not refused.
 pub const SPEC_MIN_PHASE_MARGIN_DEG: f64 = 40.0;
 
-/// The lab's specifications, each a figure and its limit: |GM| ≥ 6 dB, PM ≥ 40°, Ms ≤ 2,
-/// chatter ≤ 0.05 V, at most 5 % of the samples saturated, peak |v| ≤ 4 V.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SpecFigures {
-    /// Smallest |gain margin|, dB (`None`: infinite).
-    pub gain_margin_db: Option<f64>,
-    /// Smallest phase margin, degrees (`None`: no crossover).
-    pub phase_margin_deg: Option<f64>,
-    /// Sensitivity peak Ms.
-    pub sensitivity_peak: Option<f64>,
-    /// Chatter, volts.
-    pub chatter_v: Option<f64>,
-    /// Share of saturated samples.
-    pub saturated_fraction: Option<f64>,
-    /// Peak unclipped command, volts.
-    pub peak_command_v: Option<f64>,
-}
-
-/// Every specification of [`SpecFigures`] that the figures miss, in words with the figure and
-/// the limit (a figure that is `None` misses nothing).
-///
-/// ```
-/// use servolab::design::verdict::{SpecFigures, missed_specifications};
-/// let f = SpecFigures { phase_margin_deg: Some(30.5), sensitivity_peak: Some(1.9),
-///     ..SpecFigures::default() };
-/// assert_eq!(missed_specifications(&f), vec!["PM 30.5° < 40°".to_string()]);
-/// ```
-pub fn missed_specifications(f: &SpecFigures) -> Vec<String> {
-    let below = |v: Option<f64>, limit: f64| v.filter(|v| *v < limit);
-    let above = |v: Option<f64>, limit: f64| v.filter(|v| *v > limit);
-    let mut out = Vec::new();
-    if let Some(g) = below(f.gain_margin_db.map(f64::abs), 6.0) {
-        out.push(format!("|GM| {g:.1} dB < 6 dB"));
-    }
-    if let Some(p) = below(f.phase_margin_deg, SPEC_MIN_PHASE_MARGIN_DEG) {
-        out.push(format!("PM {p:.1}° < {SPEC_MIN_PHASE_MARGIN_DEG}°"));
-    }
-    if let Some(m) = above(f.sensitivity_peak, 2.0) {
-        out.push(format!("Ms {m:.2} > 2"));
-    }
-    if let Some(c) = above(f.chatter_v, 0.05) {
-        out.push(format!("chatter {c:.3} V > 0.05 V"));
-    }
-    if let Some(s) = above(f.saturated_fraction, 0.05) {
-        out.push(format!("{:.1} % of samples saturated > 5 %", 100.0 * s));
-    }
-    if let Some(v) = above(f.peak_command_v, 4.0) {
-        out.push(format!("peak |v| {v:.2} V > 4 V"));
-    }
-    out
-}
-
 /// Spearman's rank correlation of paired samples (ties take their mean rank): +1 when `y`
 /// rises with `x` in rank, −1 when it falls; `None` for fewer than three pairs or a sample
 /// whose ranks are all equal.

@@ -37,6 +37,7 @@
 //! machine-dependent enters the results.
 
 pub mod config;
+pub mod counter_examples;
 pub mod stages;
 pub mod state_space;
 
@@ -54,9 +55,7 @@ use crate::design::root_locus::RootLocus;
 use crate::design::specs::{MissedSpec, SpecFigures, SpecLimits, missed_specs};
 use crate::design::targets::{PoleTarget, ZPlaneGrid, default_z_plane_grid};
 use crate::design::tune::Progress as TuneProgress;
-use crate::design::verdict::{
-    SpecFigures as VerdictFigures, hold_error_counts, missed_specifications, reference_rms_counts,
-};
+use crate::design::verdict::hold_error_counts;
 use crate::error::{Error, Result};
 use crate::export::controller_files::{DesignFile, DesignMethod, MFile};
 use crate::export::model_file::{ModelFile, ModelSource};
@@ -142,26 +141,15 @@ pub struct DesignOutcome {
 
 impl DesignOutcome {
     /// Every specification the design misses ([`crate::design::specs`]): stability, margins,
-    /// chatter and peak |v| on the chosen model, Ms over the model set, and the saturation and
-    /// the beam's travel on the rig (predicted when the design did not run on a rig).
+    /// chatter and peak |v| on the chosen model, Ms over the model set, and the saturation, the
+    /// bumpers and the beam's travel on the rig (predicted when the design did not run on a rig).
     pub fn missed_specs(&self, limits: &SpecLimits, reference: &[f64]) -> Vec<MissedSpec> {
-        let p = &self.predicted;
-        let run = self
-            .lab
-            .as_ref()
-            .map(|l| l.metrics)
-            .or(p.trajectory_run.metrics);
-        let figures = SpecFigures {
-            closed_loop_stable: Some(p.margins.closed_loop_stable),
-            gain_margin_db: p.margins.gain_margin.map(|g| g.gain_margin_db),
-            phase_margin_deg: p.margins.phase_margin.map(|m| m.phase_margin_deg),
-            sensitivity_peak: self.score.as_ref().map(|s| s.sensitivity_peak),
-            chatter_v: p.chatter_v,
-            saturated_fraction: run.map(|m| m.saturated_fraction),
-            peak_command_v: p.peak_command_v,
-            rms_and_reference_rms_counts: run
-                .map(|m| (m.rms_error_counts, reference_rms_counts(reference))),
-        };
+        let figures = SpecFigures::of_design(
+            &self.predicted,
+            self.score.as_ref(),
+            self.lab.as_ref(),
+            reference,
+        );
         missed_specs(&figures, limits)
     }
 }
@@ -318,6 +306,15 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
         }
         None => None,
     };
+    counter_examples::explain_stage(
+        &mut stage,
+        &counter_examples::RunFacts {
+            friction: &identification.friction,
+            trajectory: &config.trajectory,
+            reference: inputs.reference,
+            target_damping_ratio: reference.target.damping_ratio,
+        },
+    );
     Ok(RunResult {
         config: config.clone(),
         version: env!("CARGO_PKG_VERSION").into(),
@@ -545,14 +542,6 @@ impl RunResult {
                 .and_then(|l| hold_error_counts(&l.samples, HOLD_S)),
             lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
             lab_ensemble: d.ensemble.clone(),
-            missed_specifications: missed_specifications(&VerdictFigures {
-                gain_margin_db: d.predicted.margins.gain_margin.map(|g| g.gain_margin_db),
-                phase_margin_deg: d.predicted.margins.phase_margin.map(|p| p.phase_margin_deg),
-                sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
-                chatter_v: d.predicted.chatter_v,
-                saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
-                peak_command_v: d.predicted.peak_command_v,
-            }),
             binding_constraint: stages::binding_constraint(d, &self.config.design.constraints),
             sensitivity_peak: d.score.as_ref().map(|s| s.sensitivity_peak),
             hold_error_predicted_counts: d.score.as_ref().map(|s| s.hold_error_counts),
@@ -709,10 +698,6 @@ pub struct SummaryRow {
     /// uses (the worst case over them), for the lab forms.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lab_ensemble: Option<EnsembleFigures>,
-    /// The lab's specifications the design misses ([`crate::design::verdict::missed_specifications`]:
-    /// |GM| ≥ 6 dB, PM ≥ 40°, Ms ≤ 2, chatter ≤ 0.05 V, ≤ 5 % saturated on the rig, peak |v|
-    /// ≤ 4 V), on the chosen model and the rig; empty: none.
-    pub missed_specifications: Vec<String>,
     /// The constraint that binds the design over the model set (the tightest, with its figure
     /// and limit), or the ones it misses.
     pub binding_constraint: Option<String>,
@@ -721,8 +706,11 @@ pub struct SummaryRow {
     /// Largest |error| a Coulomb-sized load step leaves at the end of the hold over the model
     /// set (linear), counts.
     pub hold_error_predicted_counts: Option<f64>,
-    /// Every specification the design misses, with its figure and limit
-    /// ([`DesignOutcome::missed_specs`]; for a Part II design, on its runs).
+    /// Every specification of the lab the design misses, with its figure and limit
+    /// ([`DesignOutcome::missed_specs`], the one check of [`crate::design::specs`]: stable,
+    /// |GM| ≥ 6 dB, PM ≥ 40°, Ms ≤ 2, chatter ≤ 0.05 V, ≤ 5 % saturated, peak |v| ≤ 4 V, off
+    /// the bumpers, the beam moves, with the run's limits), on the chosen model and the rig;
+    /// for a Part II design, on its runs; empty: none.
     pub missed_specs: Vec<MissedSpec>,
     /// Why the design is or is not the submitted one of its form.
     pub choice: String,

@@ -3,7 +3,7 @@
 //! the lab evaluation.
 
 use crate::controller::{Controller, ControllerKind};
-use crate::design::analytic::{AnalyticDesign, design, p_at_natural_frequency};
+use crate::design::analytic::{AnalyticDesign, design};
 use crate::design::bandwidth::{ContentFractions, TrajectoryBandwidth, trajectory_bandwidth};
 use crate::design::evaluate::evaluate_design;
 use crate::design::root_locus::{RootLocus, RootLocusOptions, root_locus};
@@ -86,8 +86,9 @@ pub struct DesignStage {
     pub designs: Vec<DesignOutcome>,
     /// Tuned forms the tuner could not satisfy.
     pub failures: Vec<DesignFailure>,
-    /// The brief's counter-examples beside the designs: P at the target's ωn (when P is a
-    /// configured form), whose damping P cannot choose.
+    /// The brief's counter-examples beside the designs (when P is a configured form): P at the
+    /// target's ωn, whose damping P cannot choose, or, when no stable P reaches it, P at ζ = 0.02
+    /// ([`super::counter_examples::p_counter_example`]).
     pub counter_examples: Vec<DesignOutcome>,
 }
 
@@ -138,26 +139,10 @@ pub fn design_stage(
     mark_submitted(&mut stage.designs);
     if config.design.forms.contains(&ControllerKind::P) {
         let wn = inputs.target.natural_frequency_rad_s;
-        match p_at_natural_frequency(inputs.plant, wn) {
-            Ok(a) => {
-                let mut p = outcome_of_analytic(inputs, &a)?;
-                p.choice =
-                    "a counter-example: P at the target's ωn, whose damping P cannot choose".into();
-                stage.counter_examples.push(p);
-            }
-            Err(e @ Error::DesignFailed { .. }) => {
-                // Said beside the placed P (failures are the tuners').
-                let placed = stage
-                    .designs
-                    .iter_mut()
-                    .find(|d| d.kind == ControllerKind::P);
-                if let Some(d) = placed {
-                    d.choice
-                        .push_str(&format!("; P at the target's ωn cannot be made: {e}"));
-                }
-            }
-            Err(e) => return Err(e),
-        }
+        let (a, choice) = super::counter_examples::p_counter_example(inputs.plant, wn)?;
+        let mut p = outcome_of_analytic(inputs, &a)?;
+        p.choice = choice;
+        stage.counter_examples.push(p);
     }
     Ok(stage)
 }

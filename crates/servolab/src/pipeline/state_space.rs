@@ -345,6 +345,7 @@ pub fn summary_row(
         chatter_v: Some(p.chatter_v),
         saturated_fraction: Some(run.saturated_fraction),
         peak_command_v: Some(p.peak_command_v),
+        hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
         rms_and_reference_rms_counts: Some((run.rms_error_counts, reference_rms_counts(reference))),
         ..SpecFigures::default()
     };
@@ -367,13 +368,6 @@ pub fn summary_row(
             .and_then(|l| hold_error_counts(&l.samples, super::HOLD_S)),
         lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
         lab_ensemble: None,
-        missed_specifications: crate::design::verdict::missed_specifications(
-            &crate::design::verdict::SpecFigures {
-                saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
-                peak_command_v: Some(p.peak_command_v),
-                ..Default::default()
-            },
-        ),
         binding_constraint: None,
         sensitivity_peak: None,
         hold_error_predicted_counts: None,
