@@ -328,7 +328,7 @@ impl Analysis {
         let figures = SpecFigures::of_design(
             &self.evaluation,
             self.score.as_ref(),
-            self.lab.as_ref(),
+            self.lab.as_ref().map(|l| (l.metrics, l.travel.exceeded)),
             &self.reference.position_counts,
         );
         let missed = missed_specs(&figures, &SpecLimits::from_constraints(&self.constraints));

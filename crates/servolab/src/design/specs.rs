@@ -34,7 +34,7 @@ use serde::Serialize;
 use super::evaluate::DesignEvaluation;
 use super::tune::{Constraints, Score};
 use super::verdict::{reference_rms_counts, rms_is_the_reference};
-use crate::lab::evaluate::LabEvaluation;
+use crate::simulate::LoopMetrics;
 
 /// Largest share of samples whose command may exceed the limit (5 %).
 pub const MAX_SATURATED_FRACTION: f64 = 0.05;
@@ -135,16 +135,17 @@ pub struct SpecFigures {
 impl SpecFigures {
     /// The figures of a design: stability, margins, chatter and peak |v| on the model it was
     /// evaluated on (`predicted`), Ms over the model set (`score`), and the saturation, the
-    /// bumpers and the beam's travel on the rig (`lab`; without a rig run, the saturation and
-    /// the RMS are the model's). `reference` is the trajectory, counts.
+    /// bumpers and the beam's travel on the rig (`lab`: the rig run's metrics and whether the
+    /// beam hit the bumpers; without a rig run, the saturation and the RMS are the model's).
+    /// `reference` is the trajectory, counts.
     pub fn of_design(
         predicted: &DesignEvaluation,
         score: Option<&Score>,
-        lab: Option<&LabEvaluation>,
+        lab: Option<(LoopMetrics, bool)>,
         reference: &[f64],
     ) -> Self {
         let p = predicted;
-        let run = lab.map(|l| l.metrics).or(p.trajectory_run.metrics);
+        let run = lab.map(|l| l.0).or(p.trajectory_run.metrics);
         SpecFigures {
             closed_loop_stable: Some(p.margins.closed_loop_stable),
             gain_margin_db: p.margins.gain_margin.map(|g| g.gain_margin_db),
@@ -153,7 +154,7 @@ impl SpecFigures {
             chatter_v: p.chatter_v,
             saturated_fraction: run.map(|m| m.saturated_fraction),
             peak_command_v: p.peak_command_v,
-            hit_bumpers: lab.map(|l| l.travel.exceeded),
+            hit_bumpers: lab.map(|l| l.1),
             rms_and_reference_rms_counts: run
                 .map(|m| (m.rms_error_counts, reference_rms_counts(reference))),
         }

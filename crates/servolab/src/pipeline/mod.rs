@@ -147,7 +147,7 @@ impl DesignOutcome {
         let figures = SpecFigures::of_design(
             &self.predicted,
             self.score.as_ref(),
-            self.lab.as_ref(),
+            self.lab.as_ref().map(|l| (l.metrics, l.travel.exceeded)),
             reference,
         );
         missed_specs(&figures, limits)
