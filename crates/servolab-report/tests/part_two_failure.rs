@@ -11,7 +11,7 @@ fn an_unrealizable_model_is_reported_beside_part_one() {
     let mut config = RunConfig::default();
     config.design.tuned_forms.clear();
     let mut run = run_pipeline(&config, &Quiet).unwrap();
-    let part_one_rows = run.designs.len();
+    let part_one_rows = run.designs.len() + run.counter_examples.len();
     // Part II of the same run on a biproper model, (z − 0.5)/(z − 0.9): it has a direct
     // feed-through, so no strictly proper realization x(k+1) = Φx + Γu, y = Hx exists.
     let biproper = TransferFunction::discrete(&[1.0, -0.5], &[1.0, -0.9], 0.04).unwrap();

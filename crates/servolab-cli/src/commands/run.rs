@@ -145,6 +145,9 @@ fn refuse_overwriting_inputs(config: &RunConfig, dir: &Path, files: &[OutputFile
     Ok(())
 }
 
+/// The Part II legend's name column: the longest design name ("pole placement, feed-forward").
+const PART_TWO_NAME_WIDTH: usize = 28;
+
 fn print_summary(
     out: &mut impl Write,
     r: &RunResult,
@@ -212,7 +215,7 @@ fn print_designs(out: &mut impl Write, r: &RunResult, s: &Summary) -> Result<()>
                     .context("a Part II row without its design (a bug)")?;
                 legend.push(format!(
                     "  {} {:<12} {}",
-                    show::pad(&d.name, 22),
+                    show::pad(&d.name, PART_TWO_NAME_WIDTH),
                     d.file_name,
                     super::statespace::structure_name(&d.structure)
                 ));
@@ -231,9 +234,16 @@ fn print_designs(out: &mut impl Write, r: &RunResult, s: &Summary) -> Result<()>
         .map(|p| p.chars().count())
         .max()
         .unwrap_or(0);
+    // The method column fits the longest name ("pole placement, feed-forward").
+    let method_width = methods
+        .iter()
+        .map(|m| m.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(22);
     writeln!(
         out,
-        "{:<8} {:<22} {:<width$} {:>10} {:>10} {:>8} {:>8} {:>8}",
+        "{:<8} {:<method_width$} {:<width$} {:>10} {:>10} {:>8} {:>8} {:>8}",
         "form", "method", "parameters", "pred RMS", "lab RMS", "peak |v|", "GM dB", "PM deg"
     )?;
     for ((row, method), parameters) in s.designs.iter().zip(&methods).zip(&parameters) {
@@ -241,7 +251,7 @@ fn print_designs(out: &mut impl Write, r: &RunResult, s: &Summary) -> Result<()>
             out,
             "{:<8} {} {:<width$} {:>10} {:>10} {:>8} {:>8} {:>8}{}",
             row.kind.to_string(),
-            show::pad(method, 22),
+            show::pad(method, method_width),
             parameters,
             show::optional(row.predicted_rms_error_counts, 5),
             show::optional(row.lab_rms_error_counts, 5),
