@@ -76,8 +76,8 @@ pub enum AdviceSetting {
     SingleController,
 }
 
-/// Every miss of `missed` in words ([`words`], with "over the model set" for Ms and "on the
-/// <rig>" for the rig's figures) and with its advice.
+/// Every miss of `missed` in words ([`words`], with "over the model set" for Ms and "on the"
+/// and the rig's name for the rig's figures) and with its advice.
 pub fn in_words(missed: &[MissedSpec], c: &MissContext<'_>) -> Vec<Miss> {
     missed
         .iter()
