@@ -107,7 +107,7 @@ fn design_block(
         ]);
     }
     let kind = d.kind.to_string();
-    let blocks = vec![
+    let mut blocks = vec![
         Block::Paragraph(format!(
             "D(z) = {} = {} with {params}. {}{}{}",
             d.kind.formula(),
@@ -137,12 +137,19 @@ fn design_block(
             ],
             &format!("{name}: root locus of D(z)G(z) over the gain K on the z-plane grid of constant ζ and constant ωn (rad/s), ωn labelled on the unit disk, ζ near z = 1; × open-loop poles, ○ zeros, ■ the closed-loop poles of this design. Right: the closed-loop unit-step response on the chosen model."),
         )?,
-        figures.plot(
+    ];
+    // A counter-example shows its locus and its run; its margins are in the table (the Bode
+    // figure would add a page to the printed report and teach nothing the table does not).
+    if i < r.designs.len() {
+        let bode = figures.plot(
             &format!("{kind} {} bode", d.method.name()),
             2,
             &bode_plots(&d.predicted.bode, &d.predicted.margins),
             &bode_caption(&name, d),
-        )?,
+        )?;
+        blocks.push(bode);
+    }
+    blocks.push(
         figures.plot(
             &format!("{kind} {} trajectory", d.method.name()),
             3,
@@ -157,8 +164,8 @@ fn design_block(
                 Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_rig_name(r)),
                 None => format!("{name} on the trajectory: tracking, error and command, predicted (not run on a rig)."),
             },
-        )?,
-    ];
+        )?
+    );
     Ok(Block::Details {
         id: format!("design-{i}-{kind}"),
         summary,
