@@ -117,3 +117,48 @@ fn exported_files_reproduce_the_rig_figures() {
     let names: Vec<&str> = ss.designs.iter().map(|d| d.file_name.as_str()).collect();
     assert_eq!(names, ["slss.m", "slsst.m", "slssit.m", "slssqt.m"]);
 }
+
+/// A varied rig whose recommended model has no beam mode (`vary = 0.2`, seed 1: oe2io, while
+/// the data show the 7.5 Hz mode and the model set carries a model with it): Part II is
+/// realized from the mode model, so its estimator tracks the mode instead of the state feedback
+/// exciting it. Measured end to end before the change: LQR 70.6 counts with 71 % of the
+/// samples saturated, the integral design 46.7 with 56 %; after: 4.7 and 2.4 without
+/// saturation. The bound is issue 15's (≤ 15 counts, ≤ 5 % saturated).
+#[test]
+fn part_two_is_designed_on_the_mode_model_when_the_chosen_model_has_none() {
+    let mut config = RunConfig::default();
+    config.design.tuned_forms.clear();
+    config.data.vary = 0.2;
+    config.data.seed = 1;
+    let run = run_pipeline(&config, &Quiet).unwrap();
+    let chosen = run.identification.recommended().label.clone();
+    let mode = run
+        .identification
+        .mode_model()
+        .expect("the data show the beam mode")
+        .label
+        .clone();
+    assert_ne!(
+        chosen, mode,
+        "this seed must exercise a chosen model without the mode"
+    );
+    let realization = run.state_space.realization.as_ref().unwrap();
+    assert_eq!(realization.model_label, mode);
+    assert!(!run.state_space.designs.is_empty());
+    for d in &run.state_space.designs {
+        let lab = d.lab.as_ref().unwrap();
+        assert!(
+            lab.metrics.saturated_fraction <= 0.05,
+            "{}: {} saturated",
+            d.name,
+            lab.metrics.saturated_fraction
+        );
+    }
+    let best = &run.state_space.designs[run.state_space.best().unwrap()];
+    let rms = best.lab.as_ref().unwrap().metrics.rms_error_counts;
+    assert!(
+        rms <= 15.0,
+        "best Part II design {}: {rms} counts",
+        best.name
+    );
+}

@@ -22,6 +22,15 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     let mut blocks = Vec::new();
     if let Some(realization) = &ss.realization {
         blocks.extend(realization_blocks(realization));
+        let chosen = &r.identification.recommended().label;
+        if &realization.model_label != chosen {
+            blocks.push(Block::Paragraph(format!(
+                "The design model is {}, the model set's model with the beam mode, not the chosen \
+                 {}, which has none: state feedback acts on the states it is given, so the mode \
+                 must be one of them to be estimated and damped rather than excited.",
+                realization.model_label, chosen
+            )));
+        }
         blocks.push(Block::Paragraph(choices_text(r, ss)));
         blocks.push(Block::Table(design_table(r, ss)));
     }

@@ -285,7 +285,13 @@ pub fn run_pipeline(config: &RunConfig, progress: &dyn Progress) -> Result<RunRe
     let mut stage = stages::design_stage(config, &inputs, progress)?;
     progress.stage("state-space design");
     let friction_v = identification.friction.coulomb_v;
-    let mut part_two = state_space::design_for_run(config, &model_set[0], friction_v, &reference);
+    // State feedback acts on every state it is given: it is designed on the model with the beam
+    // mode whenever the set holds one, so the mode is estimated, not excited blindly.
+    let ss_model = identification
+        .mode_model()
+        .and_then(|m| model_set.iter().find(|s| s.label == m.label))
+        .unwrap_or(&model_set[0]);
+    let mut part_two = state_space::design_for_run(config, ss_model, friction_v, &reference);
     let lab_rig = lab_rig_choice(config, &data_source);
     let lab_sample_time_s = match &lab_rig {
         Some(which) => {

@@ -1,7 +1,8 @@
-//! Part II of `servolab run`: state-space designs on the chosen model, run on the model (the
+//! Part II of `servolab run`: state-space designs on the design model (the model with the beam
+//! mode when the model set holds one, else the chosen model), run on the model (the
 //! *predicted* figures) and on the rig (the *measured* ones), like Part I's designs.
 //!
-//! **Realization.** The chosen G(z) in observer canonical form, moved to physical coordinates
+//! **Realization.** The design model's G(z) in observer canonical form, moved to physical coordinates
 //! ([`position_velocity_mode`]): [position, velocity] for a 2-state model, [position, velocity,
 //! beam-mode deflection, beam-mode rate] for a 4-state model with a complex pair; any other
 //! model keeps its canonical states (and gets no LQR design: Bryson's maxima need states with
@@ -25,7 +26,7 @@
 //!    reference's peak velocity}, {[`BRYSON_MODE_COUNTS`]} of mode deflection (and that times ωr
 //!    of rate) and {the command limit}, with trajectory and friction feed-forward.
 //!
-//! A chosen model that cannot be realized, or a design that cannot be made or run, is a
+//! A design model that cannot be realized, or a design that cannot be made or run, is a
 //! finding of the run, not its end: [`StateSpaceStage::failures`] says why, beside Part I's
 //! results.
 //!
@@ -277,7 +278,7 @@ impl StateSpaceStage {
 /// What the Part II stage works on.
 #[derive(Debug, Clone)]
 pub struct StateSpaceInputs<'a> {
-    /// The chosen model and its label.
+    /// The design model and its label.
     pub model: (&'a str, &'a TransferFunction<Discrete>),
     /// The reference, on the model's time base.
     pub reference: &'a Trajectory,
@@ -291,7 +292,7 @@ pub struct StateSpaceInputs<'a> {
     pub config: &'a StateSpaceConfig,
 }
 
-/// [`state_space_stage`] for `servolab run`: the chosen model, the run's reference, target,
+/// [`state_space_stage`] for `servolab run`: the design model (the caller's choice), the run's reference, target,
 /// limit, initials and `[statespace]` table, and the identified friction. The dominant pair is
 /// Part I's target unless `[statespace]` sets its ζ or ωn.
 pub fn design_for_run(
@@ -390,7 +391,7 @@ pub fn state_space_stage(inputs: &StateSpaceInputs<'_>, initials: &str) -> State
                 failures: vec![StateSpaceFailure {
                     design: "Part II".into(),
                     reason: format!(
-                        "the chosen model {} has no state-space realization: {e}. Choose \
+                        "the design model {} has no state-space realization: {e}. Choose \
                          another model ([identify] choose) for Part II; Part I's results stand",
                         inputs.model.0
                     ),
@@ -418,7 +419,7 @@ pub fn state_space_stage(inputs: &StateSpaceInputs<'_>, initials: &str) -> State
     }
 }
 
-/// The chosen model in physical coordinates where it has them (module doc).
+/// The design model in physical coordinates where it has them (module doc).
 ///
 /// # Errors
 /// A model that is not strictly proper or has no dynamics.
