@@ -69,7 +69,14 @@ fn grade_reports_every_file_with_a_verdict() {
     let lead = grades.iter().find(|g| g["file"] == "abclead.m").unwrap();
     assert_eq!(lead["lab_rms_error_counts"].as_f64().unwrap(), measured);
     assert_eq!(verdict("abdlead.m"), "worse than predicted");
-    assert_eq!(verdict("abcpd.m"), "saturates");
+    // "saturates (72.2 % of the samples, over 5 %)": the lab's limit, with the figure.
+    let saturates = verdict("abcpd.m");
+    let share: f64 = saturates
+        .strip_prefix("saturates (")
+        .and_then(|t| t.split(" %").next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{saturates}"));
+    assert!(share > 5.0, "{saturates}");
     assert_eq!(verdict("abdp.m"), "hit the bumpers");
     assert!(
         verdict("abcpid.m").starts_with("unreadable"),

@@ -84,6 +84,9 @@ pub(crate) trait SimulationError {
 }
 
 /// The Levenberg–Marquardt loop of the module doc on `problem`, from `start`'s parameters.
+///
+/// It is over 80 lines for a reason: the damped step, its acceptance test and the three stop
+/// tests share the loop's state (λ, the residual, the Jacobian, the counts) and read as one loop.
 pub(crate) fn minimize_simulation_error(
     problem: &impl SimulationError,
     start: &FittedModel,
