@@ -355,7 +355,10 @@ fn check_report(html: &str, library: &servolab::pipeline::RunResult) {
                 .is_some_and(|i| i.starts_with("design-"))
         })
         .count();
-    assert_eq!(design_parts, library.designs.len());
+    assert_eq!(
+        design_parts,
+        library.designs.len() + library.counter_examples.len()
+    );
     let panels: Vec<_> = doc.select(&select("figure.plot div.panel")).collect();
     assert!(
         panels.len() > 6 * library.designs.len(),
@@ -659,11 +662,10 @@ fn an_infeasible_tune_is_reported_not_fatal() {
     }
     // Every form still has its pole-placement design (Part II's ss rows aside).
     let designs = summary["designs"].as_array().unwrap();
-    assert!(
-        designs
-            .iter()
-            .filter(|d| d["kind"] != "ss" && d["method"] == "pole_placement")
-            .count()
-            == 6
-    );
+    let placed: std::collections::BTreeSet<&str> = designs
+        .iter()
+        .filter(|d| d["kind"] != "ss" && d["method"] == "pole_placement")
+        .filter_map(|d| d["kind"].as_str())
+        .collect();
+    assert_eq!(placed.len(), 6, "{placed:?}");
 }

@@ -67,13 +67,13 @@ fn an_unrealizable_model_is_reported_beside_part_one() {
     };
     let section = section_of("state-space");
     assert!(
-        section.contains("No Part II design: the chosen model biproper1 has no state-space"),
+        section.contains("No Part II design: the design model biproper1 has no state-space"),
         "{}",
         &section[..section.len().min(2000)]
     );
     assert!(
         section_of("summary")
-            .contains("Part II (state space): no design. Part II: the chosen model"),
+            .contains("Part II (state space): no design. Part II: the design model"),
         "{}",
         section_of("summary")
     );
