@@ -1,7 +1,7 @@
 //! The `servolab` binary: clap → library calls → anyhow.
 //!
 //! `main` runs [`run`], prints the error chain on failure and exits with code 2 (clap's own usage
-//! errors also exit with 2).
+//! errors also exit with 2); output cut short by its reader (`| head`) is not a failure.
 
 mod args;
 mod commands;
@@ -17,6 +17,9 @@ fn main() -> ExitCode {
     let cli = args::Cli::parse();
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of the output went away (`servolab bode | head`): nothing is wrong, and
+        // every file was written before the printing.
+        Err(error) if closed_output(&error) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("error: {error}");
             // A cause that its parent's message already quotes (e.g. "data.mat: <cause>") is
@@ -35,6 +38,15 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Whether `error` is a write to a pipe whose reader has closed it.
+fn closed_output(error: &anyhow::Error) -> bool {
+    error.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// What to type to get past a library error whose remedy is a command-line option.
