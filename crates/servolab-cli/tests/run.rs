@@ -193,6 +193,7 @@ fn check_table(text: &str, library: &servolab::pipeline::RunResult) {
         .take_while(|l| !l.starts_with('('))
         .collect();
     let mut part_two = library.state_space.designs.iter();
+    let mut counter = library.counter_examples.iter();
     let mut i = 0;
     for row in &summary.designs {
         let line = rows[i];
@@ -210,6 +211,31 @@ fn check_table(text: &str, library: &servolab::pipeline::RunResult) {
             );
         }
         assert!(!line.contains("0.00001") && !line.contains("e-"), "{line}");
+        if row.counter_example {
+            // Named by the damping it was placed at, read back from its own closed-loop poles:
+            // ζ = −ln|z| / √(ln²|z| + arg²z) of the pair with the lowest damping.
+            let d = counter
+                .next()
+                .expect("a counter-example row the library lacks");
+            assert_eq!(d.kind.to_string(), row.kind.to_string(), "{line}");
+            let zeta = d
+                .predicted
+                .closed_loop_poles
+                .iter()
+                .filter(|z| z.im.abs() > 1e-9)
+                .map(|z| {
+                    let (r, a) = (z.norm().ln(), z.arg());
+                    -r / (r * r + a * a).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let label = format!("counter-example, ζ = {zeta:.2}");
+            assert!(line.contains(&label), "{line} should read {label}");
+            assert!(!line.contains("pole placement"), "{line}");
+            assert!(
+                !row.submitted,
+                "{line}: a counter-example is never submitted"
+            );
+        }
         if row.kind == servolab::pipeline::DesignKind::StateSpace {
             let d = part_two.next().unwrap();
             assert!(line.contains(&d.name), "{line} should name {}", d.name);
@@ -251,6 +277,14 @@ fn check_table(text: &str, library: &servolab::pipeline::RunResult) {
         }
     }
     assert_eq!(i, rows.len(), "{text}");
+    assert!(
+        counter.next().is_none(),
+        "a counter-example without its row"
+    );
+    assert!(
+        !library.counter_examples.is_empty(),
+        "the default run shows the P counter-example"
+    );
     assert!(
         summary.designs.iter().any(|r| !r.missed_specs.is_empty()),
         "the default run has designs that miss a specification (the placed PD and PID)"

@@ -206,24 +206,20 @@ fn print_summary(
 fn print_designs(out: &mut impl Write, r: &RunResult, s: &Summary) -> Result<()> {
     let mut part_two = r.state_space.designs.iter();
     let mut legend = Vec::new();
-    let mut methods = Vec::new();
     for row in &s.designs {
-        methods.push(match row.kind {
-            DesignKind::StateSpace => {
-                let d = part_two
-                    .next()
-                    .context("a Part II row without its design (a bug)")?;
-                legend.push(format!(
-                    "  {} {:<12} {}",
-                    show::pad(&d.name, PART_TWO_NAME_WIDTH),
-                    d.file_name,
-                    super::statespace::structure_name(&d.structure)
-                ));
-                d.name.clone()
-            }
-            DesignKind::Form(_) => row.method.name().to_string(),
-        });
+        if row.kind == DesignKind::StateSpace {
+            let d = part_two
+                .next()
+                .context("a Part II row without its design (a bug)")?;
+            legend.push(format!(
+                "  {} {:<12} {}",
+                show::pad(&d.name, PART_TWO_NAME_WIDTH),
+                d.file_name,
+                super::statespace::structure_name(&d.structure)
+            ));
+        }
     }
+    let methods = r.method_labels();
     let parameters: Vec<String> = s
         .designs
         .iter()

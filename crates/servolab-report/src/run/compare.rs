@@ -19,10 +19,11 @@ pub(super) fn section(r: &RunResult, figures: &mut Figures) -> Result<Section> {
     let rows = s
         .designs
         .iter()
-        .map(|row| {
+        .zip(r.method_labels())
+        .map(|(row, method)| {
             vec![
                 format!("{}{}", row.kind, if row.submitted { " *" } else { "" }),
-                row.method.name().into(),
+                method,
                 row.parameters
                     .iter()
                     .map(|(n, v)| format!("{n} = {}", format::number(*v, 5)))
@@ -119,21 +120,16 @@ struct Departure<'a> {
 /// Every Part I design and counter-example with a prediction and a rig run, the largest
 /// |departure| first.
 fn departures(r: &RunResult) -> Vec<Departure<'_>> {
-    let counter = r
-        .counter_examples
-        .iter()
-        .map(|d| (d, " at the target's ωn"));
     let mut out: Vec<Departure<'_>> = r
         .designs
         .iter()
-        .map(|d| (d, ""))
-        .chain(counter)
-        .filter_map(|(d, note)| {
+        .chain(&r.counter_examples)
+        .filter_map(|d| {
             let predicted = d.predicted.rms_error_counts?;
             let measured = d.lab.as_ref()?.metrics.rms_error_counts;
             Some(Departure {
                 design: d,
-                label: format!("{} ({}{note})", d.kind, d.method.name()),
+                label: d.label(),
                 predicted,
                 measured,
                 change_pct: 100.0 * (measured - predicted) / predicted,

@@ -94,7 +94,7 @@ fn design_block(
     figures: &mut Figures,
 ) -> Result<Block> {
     let p = &d.predicted;
-    let name = format!("{} ({})", d.kind, d.method.name());
+    let name = d.label();
     let missed = misses(r, d);
     let params = parameter_text(p);
     let summary = summary_line(r, d, &name, &missed);
@@ -128,7 +128,7 @@ fn design_block(
                 .into(),
         }),
         figures.plot(
-            &format!("{kind} {} root locus", d.method.name()),
+            &format!("{} root locus", d.file_name_part()),
             3,
             &[
                 root_locus_plot(&r.z_plane_grid, &d.root_locus, &d.predicted.closed_loop_poles, &kind, RootLocusView::Full),
@@ -142,7 +142,7 @@ fn design_block(
     // figure would add a page to the printed report and teach nothing the table does not).
     if i < r.designs.len() {
         let bode = figures.plot(
-            &format!("{kind} {} bode", d.method.name()),
+            &format!("{} bode", d.file_name_part()),
             2,
             &bode_plots(&d.predicted.bode, &d.predicted.margins),
             &bode_caption(&name, d),
@@ -151,7 +151,7 @@ fn design_block(
     }
     blocks.push(
         figures.plot(
-            &format!("{kind} {} trajectory", d.method.name()),
+            &format!("{} trajectory", d.file_name_part()),
             3,
             &run_plots(
                 (&r.trajectory.time_s, &r.trajectory.position_counts),

@@ -123,7 +123,7 @@ pub(super) fn section(r: &RunResult) -> Section {
             let p = &d.predicted;
             let missed: Vec<String> = misses(r, d).into_iter().map(|m| m.what).collect();
             vec![
-                format!("{} ({})", d.kind, d.method.name()),
+                d.label(),
                 d.kind.formula().to_string(),
                 parameters(d),
                 format::optional(p.rms_error_counts, 4),
@@ -235,7 +235,7 @@ fn next_steps(r: &RunResult, submitted: &[&DesignOutcome]) -> Vec<String> {
     let mut grouped: Vec<(String, Vec<String>)> = Vec::new();
     for d in submitted {
         for m in misses(r, d) {
-            let who = format!("{} ({}): {}", d.kind, d.method.name(), m.what);
+            let who = format!("{}: {}", d.label(), m.what);
             match grouped.iter_mut().find(|(advice, _)| *advice == m.advice) {
                 Some((_, whom)) => whom.push(who),
                 None => grouped.push((m.advice.to_string(), vec![who])),

@@ -137,9 +137,37 @@ pub struct DesignOutcome {
     pub score: Option<crate::design::tune::Score>,
     /// Why this design is or is not the submitted one of its form, in a sentence.
     pub choice: String,
+    /// Whether this is one of the brief's counter-examples (shown to be rejected, never
+    /// submitted).
+    pub counter_example: bool,
 }
 
 impl DesignOutcome {
+    /// The design's name in tables and captions: `lead (tuned)`, `pd (pole placement)`, and for
+    /// a counter-example the damping it was placed at, `p (counter-example, ζ = 0.02)`.
+    pub fn label(&self) -> String {
+        format!("{} ({})", self.kind, self.method_label())
+    }
+
+    /// The method part of [`DesignOutcome::label`]: the method's name, or `counter-example,
+    /// ζ = …` for a counter-example.
+    pub fn method_label(&self) -> String {
+        match (&self.analytic, self.counter_example) {
+            (Some(a), true) => format!("counter-example, ζ = {:.2}", a.target.damping_ratio),
+            (None, true) => "counter-example".into(),
+            (_, false) => self.method.name().into(),
+        }
+    }
+
+    /// The name figure files are made from: `lead tuned`, `p counter-example`.
+    pub fn file_name_part(&self) -> String {
+        if self.counter_example {
+            format!("{} counter-example", self.kind)
+        } else {
+            format!("{} {}", self.kind, self.method.name())
+        }
+    }
+
     /// Every specification the design misses ([`crate::design::specs`]): stability, margins,
     /// chatter and peak |v| on the chosen model, Ms over the model set, and the saturation, the
     /// bumpers and the beam's travel on the rig (predicted when the design did not run on a rig).
@@ -539,6 +567,7 @@ impl RunResult {
             kind: DesignKind::Form(d.kind),
             method: d.method,
             submitted: d.submitted,
+            counter_example: d.counter_example,
             parameters: d
                 .predicted
                 .controller
@@ -570,6 +599,18 @@ impl RunResult {
             ),
             choice: d.choice.clone(),
         }
+    }
+
+    /// The method column of the summary table, row for row with [`RunResult::summary`]'s
+    /// designs: [`DesignOutcome::method_label`] for Part I's designs and counter-examples, the
+    /// design's name (`pole placement, N̄`, `LQR`, …) for Part II's.
+    pub fn method_labels(&self) -> Vec<String> {
+        self.designs
+            .iter()
+            .chain(&self.counter_examples)
+            .map(DesignOutcome::method_label)
+            .chain(self.state_space.designs.iter().map(|d| d.name.clone()))
+            .collect()
     }
 
     /// The summary table, one row per design (Part I's, its counter-examples, Part II's).
@@ -688,6 +729,8 @@ pub struct SummaryRow {
     pub method: DesignMethod,
     /// Whether it is in `<initials><type>.m`.
     pub submitted: bool,
+    /// Whether it is one of the brief's counter-examples (P at light damping).
+    pub counter_example: bool,
     /// Parameters, by name.
     pub parameters: Vec<(String, f64)>,
     /// Predicted RMS error on the chosen model, counts (`None`: the loop diverged).

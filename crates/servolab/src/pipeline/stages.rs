@@ -156,6 +156,7 @@ pub fn design_stage(
         let (a, choice) = super::counter_examples::p_counter_example(inputs.plant, wn)?;
         let mut p = outcome_of_analytic(inputs, &a)?;
         p.choice = choice;
+        p.counter_example = true;
         stage.counter_examples.push(p);
     }
     Ok(stage)
@@ -451,6 +452,7 @@ fn outcome_of_analytic(inputs: &DesignInputs<'_>, a: &AnalyticDesign) -> Result<
         submitted: false,
         score: None,
         choice: String::new(),
+        counter_example: false,
     })
 }
 
@@ -490,6 +492,7 @@ fn outcome_of_tuned(inputs: &DesignInputs<'_>, tuned: &TuneResult) -> Result<Des
         submitted: false,
         score: None,
         choice: String::new(),
+        counter_example: false,
     })
 }
 

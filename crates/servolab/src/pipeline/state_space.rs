@@ -354,6 +354,7 @@ pub fn summary_row(
         kind: super::DesignKind::StateSpace,
         method: d.structure.method(),
         submitted: true,
+        counter_example: false,
         parameters,
         predicted_rms_error_counts: Some(p.rms_error_counts),
         lab_rms_error_counts: d.lab.as_ref().map(|l| l.metrics.rms_error_counts),
