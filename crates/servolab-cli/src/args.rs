@@ -623,8 +623,9 @@ Outputs (the folder, default servolab-out/): report.html with every figure also 
 figures/NN-name.svg and .csv, summary.json, model.json, controllers/<initials><type>.m (the
 submitted design of each form), designs/<type>-<method>.json (method pole-placement or tuned),
 and for rig runs data.mat and data.rig.json. Everything is computed before anything is written;
-the folder is written as one transaction; only these files are replaced, and figures/ and
-designs/ are written as a whole (no old file stays in them); the same seed gives the same
+the folder is written as one transaction; only these files are replaced, and in figures/,
+designs/ and controllers/ the files the last run wrote and this one does not are removed (the
+list is the folder's .servolab-outputs; a file it does not name is kept, and named); the same seed gives the same
 summary.json and .m files byte for byte. Every option can come from a TOML file (--config);
 `servolab config init` writes a commented example.";
 

@@ -44,6 +44,7 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
 
 fn expected_files() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = [
+        ".servolab-outputs",
         "data.mat",
         "data.rig.json",
         "model.json",
@@ -600,7 +601,9 @@ fn contents_under(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("P");
-    assert!(run_into(&out, &[]).status.success());
+    // An earlier run with other initials: its .m files are the run's, and go on a re-run.
+    assert!(run_into(&out, &["--initials", "gps"]).status.success());
+    assert!(out.join("controllers/gpslead.m").is_file());
     std::fs::remove_file(out.join("summary.json")).unwrap();
     std::fs::create_dir_all(out.join("summary.json/x")).unwrap();
     std::fs::write(out.join("summary.json/x/mine.txt"), b"mine").unwrap();
@@ -615,16 +618,29 @@ fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
     );
     assert_eq!(contents_under(&out), before);
     // Once it is moved away the run works, keeps other files and drops the stale temporary,
-    // and the figure and design files of an earlier run that this one does not write.
+    // and the files of the earlier run that this one does not write. A file of the user's in
+    // the run's folders stays, and the run names it.
     std::fs::rename(out.join("summary.json"), dir.path().join("moved")).unwrap();
     std::fs::write(out.join("notes.txt"), b"keep").unwrap();
-    std::fs::write(out.join("figures/99-old.svg"), b"<svg/>").unwrap();
-    std::fs::write(out.join("designs/p-analytic.json"), b"{}").unwrap();
-    // An earlier run's lab file that this run does not write (other initials, say).
-    std::fs::write(out.join("controllers/gpslead.m"), b"% lead\nK = 1;\n").unwrap();
-    assert!(run_into(&out, &["--seed", "1"]).status.success());
+    std::fs::write(
+        out.join("controllers/mine.m"),
+        b"% a student's own\nK = 1;\n",
+    )
+    .unwrap();
+    let rerun = run_into(&out, &["--seed", "1"]);
+    assert!(rerun.status.success());
+    let err = String::from_utf8_lossy(&rerun.stderr);
+    assert!(
+        err.contains("kept 1 file(s)") && err.contains("controllers/mine.m"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(out.join("controllers/mine.m")).unwrap(),
+        b"% a student's own\nK = 1;\n"
+    );
     let mut expected = expected_files();
     expected.push("notes.txt".into());
+    expected.push("controllers/mine.m".into());
     expected.sort();
     // The figures are the report's (checked byte for byte elsewhere); here only that they exist.
     let (figures, others): (Vec<PathBuf>, Vec<PathBuf>) = files_under(&out)
@@ -632,10 +648,9 @@ fn a_failed_rerun_leaves_the_folder_exactly_as_it_was() {
         .partition(|p| p.starts_with("figures"));
     assert_eq!(others, expected);
     assert!(!figures.is_empty(), "the re-run wrote no figures");
-    assert!(!figures.contains(&PathBuf::from("figures/99-old.svg")));
     assert!(
         !out.join("controllers/gpslead.m").exists(),
-        "controllers/ is the run's"
+        "the earlier run's .m files go"
     );
 }
 

@@ -162,7 +162,8 @@ fn write_files(
             (Path::new(&names[0]), m_text.as_bytes()),
             (Path::new(&names[1]), json_text.as_bytes()),
         ])
-        .with_context(|| format!("cannot write into {}", args.output_dir.display()))
+        .with_context(|| format!("cannot write into {}", args.output_dir.display()))?;
+    Ok(())
 }
 
 /// Scores the design over the model set as the pipeline does (the tuner's score of a tuned

@@ -16,8 +16,10 @@
 //!   data.mat, data.rig.json        the rig's experiments and its parameters (rig runs only)
 //! ```
 //!
-//! Re-running replaces these files and keeps everything else in the folder, except in
-//! `controllers/`, `designs/` and `figures/`, which are the run's and written as a whole; an
+//! Re-running replaces these files and keeps everything else in the folder; in
+//! `controllers/`, `designs/` and `figures/` it also removes what the last run wrote and this
+//! one does not (listed in the folder's `.servolab-outputs`), and names any other file it keeps
+//! there; an
 //! input file is never overwritten (a `--data` file inside the output folder is refused if it has an output's name).
 
 use std::io::{IsTerminal, Write};
@@ -57,7 +59,7 @@ fn run_into(args: &RunArgs, config: &RunConfig, transaction: OutputTransaction) 
     let mut files = result.outputs()?;
     files.extend(report.into_outputs());
     refuse_overwriting_inputs(config, &out_dir, &files)?;
-    transaction
+    let committed = transaction
         .replacing_folder(CONTROLLERS_FOLDER)
         .replacing_folder(DESIGNS_FOLDER)
         .replacing_folder(FIGURES_FOLDER)
@@ -67,6 +69,18 @@ fn run_into(args: &RunArgs, config: &RunConfig, transaction: OutputTransaction) 
                 .map(|f| (f.relative_path.as_path(), f.bytes.as_slice())),
         )
         .with_context(|| format!("cannot write into {}; it is as it was", out_dir.display()))?;
+    if !committed.kept.is_empty() {
+        let names: Vec<String> = committed
+            .kept
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        eprintln!(
+            "kept {} file(s) in the folders servolab writes that it has no record of writing: {}",
+            names.len(),
+            names.join(", ")
+        );
+    }
     let mut out = std::io::stdout().lock();
     if args.json {
         out.write_all(result.summary_json()?.as_bytes())?;

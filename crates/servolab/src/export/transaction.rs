@@ -11,10 +11,15 @@
 //! 2. fills the staging folder with hard links to (or, where linking fails, copies of) every file
 //!    of the current folder that is not an output, so nothing else in the folder changes; stale
 //!    temporaries of older versions (`.<file>.tmp-<pid>`) are left out, which cleans them, and
-//!    so is everything in the folders the outputs own ([`OutputTransaction::replacing_folder`]:
-//!    a run that writes fewer figures leaves none of the old ones);
-//! 3. writes every output into the staging folder, then flushes them all to disk together (from
-//!    several threads: the file system commits concurrent flushes in one journal transaction, so
+//!    so are the files an earlier commit wrote in the folders the outputs own
+//!    ([`OutputTransaction::replacing_folder`]: a run that writes fewer figures leaves none of
+//!    the old ones). The folder's [`MANIFEST`], kept by a transaction that owns folders, lists
+//!    what servolab wrote there; a file it does not list (a student's own `.m` saved into
+//!    `controllers/`) is kept, and named in [`Committed::kept`]. A folder without a manifest
+//!    (written before servolab kept one) keeps every file that is not an output;
+//! 3. writes every output (and the new manifest) into the staging folder, then flushes them all
+//!    to disk together (from several threads: the file system commits concurrent flushes in one
+//!    journal transaction, so
 //!    a hundred files cost about one flush, not a hundred);
 //! 4. swaps the staging folder and the target in one step (Linux `renameat2` with
 //!    `RENAME_EXCHANGE`), and removes the old folder, now in the staging place.
@@ -46,6 +51,18 @@ use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
 use crate::error::{Error, Result};
+
+/// The list of the files servolab wrote in an output folder, kept in the folder: a comment
+/// line, then one relative path per line.
+pub const MANIFEST: &str = ".servolab-outputs";
+
+/// What a commit did besides writing the outputs.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Committed {
+    /// The files in the folders the outputs own that servolab did not write, kept as they were
+    /// (relative to the target, sorted).
+    pub kept: Vec<PathBuf>,
+}
 
 /// A transaction on one output folder (module doc). Dropping it without committing removes the
 /// staging folder and the folders it created.
@@ -133,7 +150,8 @@ impl OutputTransaction {
     }
 
     /// The same transaction with `folder` (relative to the target) owned by the outputs: the
-    /// commit writes it as a whole, keeping none of its old files that are not outputs.
+    /// commit drops the files an earlier commit wrote there that are not outputs now, and keeps
+    /// the others ([`Committed::kept`]).
     pub fn replacing_folder(mut self, folder: impl Into<PathBuf>) -> Self {
         self.replaced.insert(folder.into());
         self
@@ -145,7 +163,10 @@ impl OutputTransaction {
     /// # Errors
     /// [`Error::OutputConflict`] if an output's place holds a folder or a path is not a plain
     /// relative path; [`Error::Io`] on any failure to write. The target is then unchanged.
-    pub fn commit<'a>(self, files: impl IntoIterator<Item = (&'a Path, &'a [u8])>) -> Result<()> {
+    pub fn commit<'a>(
+        self,
+        files: impl IntoIterator<Item = (&'a Path, &'a [u8])>,
+    ) -> Result<Committed> {
         let files: Vec<(&Path, &[u8])> = files.into_iter().collect();
         self.commit_with(&files, &mut |_| Ok(()))
     }
@@ -155,19 +176,58 @@ impl OutputTransaction {
         self,
         files: &[(&Path, &[u8])],
         hook: &mut dyn FnMut(Step) -> std::io::Result<()>,
-    ) -> Result<()> {
+    ) -> Result<Committed> {
         let outputs = check_outputs(&self.target, files)?;
-        if self.target.exists() {
-            let skipped: HashSet<PathBuf> = outputs.union(&self.replaced).cloned().collect();
-            mirror(&self.target, &self.staging, Path::new(""), &skipped)?;
+        // Only a folder with owned folders (a run's) keeps a manifest.
+        let keeps_manifest = !self.replaced.is_empty();
+        let earlier = if keeps_manifest {
+            read_manifest(&self.target.join(MANIFEST))
+        } else {
+            HashSet::new()
+        };
+        let owned = |p: &Path| self.replaced.iter().any(|f| p.starts_with(f));
+        // Left out of the new folder: the outputs (written anew), the manifest, and what an
+        // earlier commit wrote in the owned folders.
+        let mut dropped = outputs.clone();
+        if keeps_manifest {
+            dropped.insert(PathBuf::from(MANIFEST));
         }
-        for (index, (relative, bytes)) in files.iter().enumerate() {
+        dropped.extend(earlier.iter().filter(|p| owned(p)).cloned());
+        let mut kept = Vec::new();
+        if self.target.exists() {
+            mirror(&self.target, &self.staging, Path::new(""), &dropped)?;
+            for folder in &self.replaced {
+                files_below(&self.staging, folder, &mut kept);
+            }
+            kept.sort();
+        }
+        // Still servolab's: the outputs and the earlier outputs kept (outside the owned folders).
+        let mut listed: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
+        listed.extend(
+            earlier
+                .iter()
+                .filter(|p| !dropped.contains(*p) && self.staging.join(p).is_file())
+                .map(PathBuf::as_path),
+        );
+        listed.sort();
+        let manifest = manifest_text(&listed);
+        let files_and_manifest = files
+            .iter()
+            .copied()
+            .chain(keeps_manifest.then_some((Path::new(MANIFEST), manifest.as_bytes())));
+        for (index, (relative, bytes)) in files_and_manifest.enumerate() {
             let path = self.staging.join(relative);
-            hook(Step::Write(index)).map_err(|e| io_error(&path, e))?;
+            if index < files.len() {
+                hook(Step::Write(index)).map_err(|e| io_error(&path, e))?;
+            }
             write_unsynced(&path, bytes).map_err(|e| io_error(&path, e))?;
         }
         hook(Step::Flush).map_err(|e| io_error(&self.staging, e))?;
-        let staged: Vec<PathBuf> = files.iter().map(|(r, _)| self.staging.join(r)).collect();
+        let staged: Vec<PathBuf> = files
+            .iter()
+            .map(|(r, _)| self.staging.join(r))
+            .chain(keeps_manifest.then(|| self.staging.join(MANIFEST)))
+            .collect();
         flush_all(&staged)?;
         hook(Step::Swap).map_err(|e| io_error(&self.target, e))?;
         self.swap()?;
@@ -177,7 +237,7 @@ impl OutputTransaction {
         {
             let _ = dir.sync_all();
         }
-        Ok(())
+        Ok(Committed { kept })
     }
 
     /// Puts the staging folder in the target's place; the old folder ends in the staging place.
@@ -375,6 +435,46 @@ fn mirror(from: &Path, to: &Path, relative: &Path, outputs: &HashSet<PathBuf>) -
     Ok(())
 }
 
+/// The paths an earlier commit listed in `manifest` (none when it is missing or unreadable);
+/// lines that are not plain relative paths are ignored.
+fn read_manifest(manifest: &Path) -> HashSet<PathBuf> {
+    let Ok(text) = fs::read_to_string(manifest) else {
+        return HashSet::new();
+    };
+    text.lines()
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(PathBuf::from)
+        .filter(|p| p.components().all(|c| matches!(c, Component::Normal(_))))
+        .collect()
+}
+
+fn manifest_text(paths: &[&Path]) -> String {
+    let mut text = String::from(
+        "# The files servolab wrote in this folder. A re-run replaces them; it keeps every \
+         other file.\n",
+    );
+    for p in paths {
+        text.push_str(&p.to_string_lossy());
+        text.push('\n');
+    }
+    text
+}
+
+/// Every file below `root/relative`, as paths relative to `root`.
+fn files_below(root: &Path, relative: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = fs::read_dir(root.join(relative)) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let rel = relative.join(entry.file_name());
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            files_below(root, &rel, out);
+        } else {
+            out.push(rel);
+        }
+    }
+}
+
 fn copy_permissions(source: &Path, dest: &Path) -> Result<()> {
     let permissions = fs::metadata(source)
         .map_err(|e| io_error(source, e))?
@@ -491,7 +591,11 @@ mod tests {
         .collect()
     }
 
-    fn commit(target: &Path, files: &[(PathBuf, Vec<u8>)], fail_at: Option<Step>) -> Result<()> {
+    fn commit(
+        target: &Path,
+        files: &[(PathBuf, Vec<u8>)],
+        fail_at: Option<Step>,
+    ) -> Result<Committed> {
         let files: Vec<(&Path, &[u8])> = files
             .iter()
             .map(|(p, b)| (p.as_path(), b.as_slice()))
@@ -539,24 +643,32 @@ mod tests {
         fs::remove_dir_all(&place).unwrap();
     }
 
-    /// A replaced folder keeps none of its old files; the other folders keep theirs.
+    /// In a replaced folder, the files an earlier commit wrote go when they are not outputs any
+    /// more, and every other file stays and is named; the manifest lists what servolab wrote.
+    /// A folder without a manifest keeps every file that is not an output.
     #[test]
-    fn a_replaced_folder_keeps_no_old_files() {
+    fn a_replaced_folder_drops_only_what_servolab_wrote() {
         let place = scratch("replaced");
         let target = place.join("out");
-        commit(&target, &outputs(b" old"), None).unwrap();
-        fs::write(target.join("designs/p-analytic.json"), b"an older run's").unwrap();
+        let commit_replacing = |files: &[(PathBuf, Vec<u8>)]| {
+            let files: Vec<(&Path, &[u8])> = files
+                .iter()
+                .map(|(p, b)| (p.as_path(), b.as_slice()))
+                .collect();
+            OutputTransaction::begin(&target)
+                .unwrap()
+                .replacing_folder("designs")
+                .replacing_folder("controllers")
+                .commit(files)
+                .unwrap()
+        };
+        let mut first = outputs(b" old");
+        first.push(("designs/p-analytic.json".into(), b"an older run's".to_vec()));
+        assert_eq!(commit_replacing(&first), Committed::default());
         fs::write(target.join("controllers/mine.m"), b"a student's").unwrap();
-        let files = outputs(b" new");
-        let files: Vec<(&Path, &[u8])> = files
-            .iter()
-            .map(|(p, b)| (p.as_path(), b.as_slice()))
-            .collect();
-        OutputTransaction::begin(&target)
-            .unwrap()
-            .replacing_folder("designs")
-            .commit(files)
-            .unwrap();
+        fs::write(target.join("notes.txt"), b"mine").unwrap();
+        let committed = commit_replacing(&outputs(b" new"));
+        assert_eq!(committed.kept, vec![PathBuf::from("controllers/mine.m")]);
         let after = snapshot(&target);
         assert!(!after.contains_key(Path::new("designs/p-analytic.json")));
         assert_eq!(
@@ -566,6 +678,26 @@ mod tests {
         assert_eq!(
             after[Path::new("controllers/mine.m")].as_deref(),
             Some(&b"a student's"[..])
+        );
+        assert_eq!(after[Path::new("notes.txt")].as_deref(), Some(&b"mine"[..]));
+        let manifest = String::from_utf8(after[Path::new(MANIFEST)].clone().unwrap()).unwrap();
+        let listed: Vec<&str> = manifest.lines().filter(|l| !l.starts_with('#')).collect();
+        let mut expected: Vec<String> = outputs(b"")
+            .into_iter()
+            .map(|(p, _)| p.to_string_lossy().into_owned())
+            .collect();
+        expected.sort();
+        assert_eq!(listed, expected);
+        // Without the manifest nothing is known to be servolab's: every file stays.
+        fs::remove_file(target.join(MANIFEST)).unwrap();
+        fs::write(target.join("designs/old.json"), b"unknown").unwrap();
+        let committed = commit_replacing(&outputs(b" newer"));
+        assert_eq!(
+            committed.kept,
+            vec![
+                PathBuf::from("controllers/mine.m"),
+                PathBuf::from("designs/old.json")
+            ]
         );
         fs::remove_dir_all(&place).unwrap();
     }
