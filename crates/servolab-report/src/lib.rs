@@ -11,7 +11,8 @@
 //! - [`diagram`]: the block diagram of the brief's loop as SVG;
 //! - [`run`]: the report of `servolab run` ([`render_run`]);
 //! - [`specs`]: the missed specifications (the core's one check) in words, with what to try;
-//! - [`single`]: the report's figures for one controller (the CLI's `--svg`, the studio).
+//! - [`single`]: the report's figures for one controller (the CLI's `--svg`, the studio);
+//! - [`single_state_space`]: the same for one Part II state-space design (the studio).
 
 #![warn(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod html;
 pub mod plot;
 pub mod run;
 pub mod single;
+pub mod single_state_space;
 pub mod specs;
 
 pub use error::{ReportError, Result};

@@ -5,6 +5,9 @@
 
 const $ = (id) => document.getElementById(id);
 const studio = {
+  // 'tf' (Part I) or 'ss' (Part II, studio-ss.js).
+  mode: 'tf',
+  ss,
   controller: null,
   history: [],
   future: [],
@@ -52,21 +55,30 @@ function rigRequest() {
 
 // Evaluates `controller` (after `move`), dropping any older request still in flight.
 // `record`: whether the shown controller goes on the undo stack first.
-async function evaluate(controller, move, record) {
+function evaluate(controller, move, record) {
+  return evaluateAt('/api/evaluate', { controller, move }, () => {
+    if (record && studio.controller) {
+      studio.history.push(studio.controller);
+      studio.future = [];
+    }
+  }, show);
+}
+
+// Posts `body` with a new sequence number and the rig to `path`, dropping any older request
+// still in flight (Part I's and Part II's share the numbers: the newest wins); on the answer,
+// `before()` (the undo stack) and `showAnswer(answer)`, then the timing of the whole.
+async function evaluateAt(path, body, before, showAnswer) {
   const seq = ++studio.seq;
   const started = performance.now();
   if (studio.inflight) studio.inflight.abort();
   const abort = new AbortController();
   studio.inflight = abort;
   try {
-    const answer = await post('/api/evaluate', { seq, controller, move, rig: rigRequest() }, abort.signal);
+    const answer = await post(path, Object.assign({ seq, rig: rigRequest() }, body), abort.signal);
     if (answer.superseded || seq !== studio.seq) return;
     const answered = performance.now() - started;
-    if (record && studio.controller) {
-      studio.history.push(studio.controller);
-      studio.future = [];
-    }
-    show(answer);
+    before();
+    showAnswer(answer);
     await new Promise((resolve) => requestAnimationFrame(() => resolve()));
     studio.timings.push(performance.now() - started);
     studio.answerTimings.push(answered);
@@ -103,12 +115,26 @@ function show(e) {
   $('stable').className = e.headline.closed_loop_stable ? '' : 'unstable';
   $('tf').textContent = 'D(z) = ' + e.transfer_function;
   $('rig-words').textContent = 'Rig: ' + e.rig + '.';
-  $('misses').replaceChildren(...e.misses.map((m) => {
+  showMisses(e.misses);
+  showTable(e.table);
+  showParameters(e);
+  $('form').value = e.controller.kind;
+  for (const name of ['bode', 'step', 'run']) showPanels(name, e.panels[name], null, e);
+  showPanels('root-locus', e.panels.root_locus, e.panels.root_locus_transforms, e);
+  $('undo').disabled = studio.history.length === 0;
+  $('redo').disabled = studio.future.length === 0;
+}
+
+function showMisses(misses) {
+  $('misses').replaceChildren(...misses.map((m) => {
     const li = document.createElement('li');
     li.textContent = '✗ missed: ' + m.what + ' — ' + m.advice;
     return li;
   }));
-  $('table').tBodies[0].replaceChildren(...e.table.map((row) => {
+}
+
+function showTable(table) {
+  $('table').tBodies[0].replaceChildren(...table.map((row) => {
     const tr = document.createElement('tr');
     for (const cell of row) {
       const td = document.createElement('td');
@@ -117,12 +143,6 @@ function show(e) {
     }
     return tr;
   }));
-  showParameters(e);
-  $('form').value = e.controller.kind;
-  for (const name of ['bode', 'step', 'run']) showPanels(name, e.panels[name], null, e);
-  showPanels('root-locus', e.panels.root_locus, e.panels.root_locus_transforms, e);
-  $('undo').disabled = studio.history.length === 0;
-  $('redo').disabled = studio.future.length === 0;
 }
 
 function showParameters(e) {
@@ -267,20 +287,33 @@ function wire() {
     studio.gainBase = null;
     gain.value = '0';
   });
-  for (const id of ['rig-on', 'vary', 'seed']) {
-    $(id).addEventListener('change', () => evaluate(studio.controller, null, false));
-  }
+  // The rig, undo/redo and save act on the part shown.
+  const again = () => (studio.mode === 'ss' ? evaluateSs(ss.spec, false) : evaluate(studio.controller, null, false));
+  for (const id of ['rig-on', 'vary', 'seed']) $(id).addEventListener('change', again);
   $('undo').addEventListener('click', () => {
+    if (studio.mode === 'ss') {
+      if (!ss.history.length) return;
+      ss.future.push(ss.spec);
+      evaluateSs(ss.history.pop(), false);
+      return;
+    }
     if (!studio.history.length) return;
     studio.future.push(studio.controller);
     evaluate(studio.history.pop(), null, false);
   });
   $('redo').addEventListener('click', () => {
+    if (studio.mode === 'ss') {
+      if (!ss.future.length) return;
+      ss.history.push(ss.spec);
+      evaluateSs(ss.future.pop(), false);
+      return;
+    }
     if (!studio.future.length) return;
     studio.history.push(studio.controller);
     evaluate(studio.future.pop(), null, false);
   });
   $('save').addEventListener('click', async () => {
+    if (studio.mode === 'ss') return saveSs();
     const saved = await request('/api/save', {
       controller: studio.controller,
       initials: $('initials').value,
@@ -297,6 +330,7 @@ function wire() {
 
 async function main() {
   wire();
+  wireSs();
   const start = await (await fetch('/api/start')).json();
   $('plant').textContent = 'G(z) = ' + start.plant + ' — ' + start.plant_source + ', T = ' + start.sample_time_s + ' s';
   studio.designs = start.designs;
@@ -312,6 +346,8 @@ async function main() {
     option.textContent = name + ': D(z) = ' + formula;
     return option;
   }));
+  startSs(start);
+  showMode('tf');
   $('zeta').value = String(start.target[0]);
   $('wn').value = String(Number(start.target[1].toPrecision(4)));
   if (start.designs.length) {

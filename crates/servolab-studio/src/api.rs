@@ -43,14 +43,14 @@ pub struct ApiError {
 }
 
 impl ApiError {
-    fn bad(error: impl Into<String>) -> Self {
+    pub(crate) fn bad(error: impl Into<String>) -> Self {
         ApiError {
             status: 400,
             error: error.into(),
         }
     }
 
-    fn design(error: &servolab::Error) -> Self {
+    pub(crate) fn design(error: &servolab::Error) -> Self {
         ApiError {
             status: 422,
             error: error.to_string(),
@@ -185,6 +185,8 @@ pub struct Context {
     pub plant: TransferFunction<Discrete>,
     /// The rig before the page's `vary` ([`crate::session`] says which).
     pub rig: StudioRig,
+    /// Part II's design model, or why there is none ([`crate::state_space`]).
+    pub state_space: Result<servolab::statespace::StateSpace, String>,
 }
 
 impl Context {
@@ -225,7 +227,7 @@ impl Context {
         self.answer(request.seq, &analysis, rig)
     }
 
-    fn options(&self, rig: &RigRequest) -> ApiResult<(AnalysisOptions, String)> {
+    pub(crate) fn options(&self, rig: &RigRequest) -> ApiResult<(AnalysisOptions, String)> {
         if !(rig.vary.is_finite() && (0.0..=MAX_VARY).contains(&rig.vary)) {
             return Err(ApiError::bad(format!(
                 "vary = {} must be between 0 and {MAX_VARY}",

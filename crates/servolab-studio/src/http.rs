@@ -24,9 +24,11 @@ use crate::api::{
     parse,
 };
 use crate::session::Session;
+use crate::state_space::{StartStateSpace, StateSpaceRequest, StateSpaceSaveRequest};
 
 const INDEX_HTML: &str = include_str!("../assets/index.html");
 const STUDIO_JS: &str = include_str!("../assets/studio.js");
+const STUDIO_SS_JS: &str = include_str!("../assets/studio-ss.js");
 const STUDIO_CSS: &str = include_str!("../assets/studio.css");
 
 /// The server's shared state.
@@ -47,6 +49,7 @@ impl AppState {
             context: Context {
                 plant: session.plant.clone(),
                 rig: session.rig.clone(),
+                state_space: session.state_space.plant.clone(),
             },
             session,
             port,
@@ -65,6 +68,10 @@ pub(crate) fn router(state: Arc<AppState>) -> Router {
             get(|| async { asset(STUDIO_JS, "text/javascript") }),
         )
         .route(
+            "/studio-ss.js",
+            get(|| async { asset(STUDIO_SS_JS, "text/javascript") }),
+        )
+        .route(
             "/studio.css",
             get(|| async { asset(STUDIO_CSS, "text/css") }),
         )
@@ -73,6 +80,8 @@ pub(crate) fn router(state: Arc<AppState>) -> Router {
         .route("/api/gain", post(gain))
         .route("/api/form", post(form))
         .route("/api/save", post(save))
+        .route("/api/ss/evaluate", post(evaluate_state_space))
+        .route("/api/ss/save", post(save_state_space))
         .fallback(|| async { error(StatusCode::NOT_FOUND, "no such page: open /") })
         .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
         .layer(middleware::from_fn_with_state(state.clone(), guard))
@@ -170,6 +179,18 @@ struct Start<'a> {
     designs: &'a [crate::session::StartDesign],
     forms: Vec<(&'static str, &'static str)>,
     target: (f64, f64),
+    state_space: StateSpaceStartJson<'a>,
+}
+
+/// Part II's starting point as the page reads it.
+#[derive(Serialize)]
+struct StateSpaceStartJson<'a> {
+    /// Why there is no design model (`None`: there is one).
+    unavailable: Option<&'a str>,
+    plant_words: &'a str,
+    state_names: &'a [String],
+    designs: &'a [StartStateSpace],
+    kalman_noise: servolab::statespace::riccati::KalmanNoise,
 }
 
 async fn start(State(state): State<Arc<AppState>>) -> Response {
@@ -178,25 +199,23 @@ async fn start(State(state): State<Arc<AppState>>) -> Response {
         .iter()
         .map(|k| (k.name(), k.formula()))
         .collect();
-    let t = s.plant.sample_time_s();
-    // The brief's ζ = 0.7 and the reference's suggested ωn, as `servolab design` defaults.
-    let wn = servolab::trajectory::build_trajectory(
-        &servolab::trajectory::TrajectorySpec::brief(),
-        s.plant.time_base(),
-    )
-    .and_then(|r| {
-        servolab::design::bandwidth::trajectory_bandwidth(&r.position_counts, t, Default::default())
-    })
-    .map_or(10.0, |b| b.suggested_natural_frequency_rad_s);
+    let ss = &s.state_space;
     json(
         StatusCode::OK,
         &Start {
             plant: s.plant.to_string(),
             plant_source: &s.plant_source,
-            sample_time_s: t,
+            sample_time_s: s.plant.sample_time_s(),
             designs: &s.designs,
             forms,
-            target: (0.7, wn),
+            target: s.target,
+            state_space: StateSpaceStartJson {
+                unavailable: ss.plant.as_ref().err().map(String::as_str),
+                plant_words: &ss.plant_words,
+                state_names: ss.plant.as_ref().map_or(&[], |p| &p.state_names),
+                designs: &ss.designs,
+                kalman_noise: crate::state_space::default_kalman_noise(),
+            },
         },
     )
 }
@@ -223,7 +242,26 @@ async fn evaluate(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
         Ok(r) => r,
         Err(e) => return api_error(e),
     };
-    let seq = request.seq;
+    latest(state, request.seq, move |s| s.context.evaluate(&request)).await
+}
+
+async fn evaluate_state_space(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
+    let request: StateSpaceRequest = match parse(&body) {
+        Ok(r) => r,
+        Err(e) => return api_error(e),
+    };
+    latest(state, request.seq, move |s| {
+        s.context.evaluate_state_space(&request)
+    })
+    .await
+}
+
+/// Answers request `seq` with `work` unless a newer one was seen (module doc).
+async fn latest<T: Serialize + Send + 'static>(
+    state: Arc<AppState>,
+    seq: u64,
+    work: impl FnOnce(&AppState) -> Result<T, ApiError> + Send + 'static,
+) -> Response {
     if state.newest.fetch_max(seq, Ordering::SeqCst) > seq {
         return superseded(seq);
     }
@@ -231,7 +269,7 @@ async fn evaluate(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
         if s.newest.load(Ordering::SeqCst) > seq {
             return None;
         }
-        Some(s.context.evaluate(&request))
+        Some(work(s))
     })
     .await;
     match answer {
@@ -281,6 +319,13 @@ async fn save(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
     answer::<SaveRequest, _>(state, body, |s, r| {
         s.context
             .save(r, &s.session.designs, |p| s.session.is_input(p))
+    })
+    .await
+}
+
+async fn save_state_space(State(state): State<Arc<AppState>>, body: Bytes) -> Response {
+    answer::<StateSpaceSaveRequest, _>(state, body, |s, r| {
+        s.context.save_state_space(r, |p| s.session.is_input(p))
     })
     .await
 }

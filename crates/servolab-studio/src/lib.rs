@@ -12,6 +12,8 @@
 //! - [`session`]: where it starts (a model file, data, a run folder's model and designs);
 //! - [`api`]: the JSON requests and their answers, independent of HTTP;
 //! - [`edit`]: a controller's roots and moving one;
+//! - [`state_space`]: Part II: a state-space design as the page edits it, the designs it
+//!   starts from, its evaluation and its lab file;
 //! - `http`: the routes, the Host/Origin guard, the size cap, superseded requests, the embedded
 //!   page.
 //!
@@ -36,6 +38,7 @@ pub mod edit;
 pub mod error;
 mod http;
 pub mod session;
+pub mod state_space;
 
 use std::net::{Ipv4Addr, SocketAddr, TcpListener};
 use std::sync::Arc;

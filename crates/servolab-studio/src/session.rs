@@ -8,6 +8,8 @@
 //! studio runs on that rig; other data came from other hardware, and the studio runs on the
 //! default rig at the data's sample time, a generic rig whose figures are indicative only (as
 //! `servolab run` with `[lab] evaluate = "always"`). Without data: the default rig.
+//!
+//! Part II's design model and designs: [`crate::state_space`].
 
 use std::path::{Path, PathBuf};
 
@@ -20,6 +22,7 @@ use servolab::lab::rig::RigParameters;
 use servolab::lti::{Discrete, TransferFunction};
 
 use crate::error::{Result, StudioError};
+use crate::state_space::StateSpaceStart;
 
 /// What `servolab studio` was started with.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -80,6 +83,11 @@ pub struct Session {
     pub designs: Vec<StartDesign>,
     /// Every file read, which saving never overwrites.
     pub inputs: Vec<PathBuf>,
+    /// The ζ and ωn a placement starts from: the brief's ζ 0.7 and the reference's suggested
+    /// ωn, as `servolab design` defaults.
+    pub target: (f64, f64),
+    /// Part II's design model and designs ([`crate::state_space`]).
+    pub state_space: StateSpaceStart,
 }
 
 impl Session {
@@ -139,12 +147,17 @@ impl Session {
                 method: DesignMethod::PolePlacement,
             });
         }
+        let target = (0.7, suggested_natural_frequency(&plant));
+        let state_space =
+            crate::state_space::start(config.from.as_deref(), &plant, target, &mut inputs);
         Ok(Session {
             plant,
             plant_source,
             rig,
             designs,
             inputs,
+            target,
+            state_space,
         })
     }
 
@@ -155,6 +168,22 @@ impl Session {
             .iter()
             .any(|i| i == path || (canonical(i).is_some() && canonical(i) == canonical(path)))
     }
+}
+
+/// The reference's suggested ωn on `plant`'s time base (10 rad/s if it cannot be had).
+fn suggested_natural_frequency(plant: &TransferFunction<Discrete>) -> f64 {
+    servolab::trajectory::build_trajectory(
+        &servolab::trajectory::TrajectorySpec::brief(),
+        plant.time_base(),
+    )
+    .and_then(|r| {
+        servolab::design::bandwidth::trajectory_bandwidth(
+            &r.position_counts,
+            plant.sample_time_s(),
+            Default::default(),
+        )
+    })
+    .map_or(10.0, |b| b.suggested_natural_frequency_rad_s)
 }
 
 /// The rig of the studio's data (module doc): a sidecar's rig, or a generic one.

@@ -141,6 +141,116 @@ fn guard_size_cap_and_bad_json() {
     assert!(answer.contains("\"superseded\":true"), "{answer}");
 }
 
+fn post_json(port: u16, path: &str, body: &str) -> (u16, serde_json::Value) {
+    let (status, answer) = send(port, &request(port, "POST", path, &[], body.as_bytes()));
+    let value = serde_json::from_str(&answer).unwrap_or_else(|_| panic!("{status}: {answer}"));
+    (status, value)
+}
+
+/// The poles z = exp(sT) of s = −ζωn ± jωn√(1 − ζ²), the upper one.
+fn z_pole(zeta: f64, wn: f64, t: f64) -> (f64, f64) {
+    let (re, im) = (-zeta * wn * t, wn * (1.0 - zeta * zeta).sqrt() * t);
+    (re.exp() * im.cos(), re.exp() * im.sin())
+}
+
+fn has_pole(poles: &serde_json::Value, (re, im): (f64, f64), tolerance: f64) -> bool {
+    poles.as_array().unwrap().iter().any(|p| {
+        (p["re"].as_f64().unwrap() - re).abs() < tolerance
+            && (p["im"].as_f64().unwrap() - im).abs() < tolerance
+    })
+}
+
+/// Part II on the nominal model: `/api/start` offers `servolab run`'s designs; a placed design
+/// with a current estimator puts the closed-loop and the estimator poles at exp(sT) of the
+/// ζ/ωn asked for (closed form, 1e-9 and 1e-6), runs on the model and the rig, and saves as
+/// the lab file that reads back with the gains and the RMS shown (the shortest round-trip
+/// digits: exact); a wrong pole count is the core's clear 422, a second save without replace a
+/// 400.
+#[test]
+fn state_space_designs_poles_figures_and_save() {
+    let port = start();
+    let (status, start) = send(port, &request(port, "GET", "/api/start", &[], b""));
+    assert_eq!(status, 200);
+    let start: serde_json::Value = serde_json::from_str(&start).unwrap();
+    let names: Vec<&str> = start["state_space"]["designs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "pole placement, N̄",
+            "pole placement, feed-forward",
+            "pole placement, integral",
+            "LQR"
+        ]
+    );
+    let spec = r#"{"gain":{"kind":"pole_placement","poles":[{"kind":"damping_frequency","zeta":0.7,"wn_rad_s":12}]},"estimator":"current","estimator_source":{"source":"poles","poles":[{"kind":"damping_frequency","zeta":0.7,"wn_rad_s":40}]},"integral":null,"feedforward":"trajectory","friction_feedforward_v":null}"#;
+    let body = format!(r#"{{"seq":5,"spec":{spec},"rig":{{"enabled":true,"vary":0,"seed":0}}}}"#);
+    let (status, e) = post_json(port, "/api/ss/evaluate", &body);
+    assert_eq!(status, 200, "{e}");
+    let t = 0.04;
+    assert!(
+        has_pole(&e["closed_loop_poles"], z_pole(0.7, 12.0, t), 1e-9),
+        "{}",
+        e["closed_loop_poles"]
+    );
+    assert!(
+        has_pole(&e["estimator_poles"], z_pole(0.7, 40.0, t), 1e-6),
+        "{}",
+        e["estimator_poles"]
+    );
+    let rms = e["headline"]["rms_model_counts"].as_f64().unwrap();
+    assert!(
+        rms > 0.0 && e["headline"]["rms_rig_counts"].as_f64().unwrap() > 0.0,
+        "{e}"
+    );
+    for (panel, count) in [("poles", 2), ("step", 1), ("run", 3)] {
+        assert_eq!(
+            e["panels"][panel].as_array().unwrap().len(),
+            count,
+            "{panel}"
+        );
+    }
+    assert_eq!(e["file_name"], "<initials>sst.m");
+
+    let dir = tempfile::tempdir().unwrap();
+    let folder = serde_json::to_string(dir.path().to_str().unwrap()).unwrap();
+    let save = format!(r#"{{"spec":{spec},"initials":"ab","folder":{folder}}}"#);
+    let (status, saved) = post_json(port, "/api/ss/save", &save);
+    assert_eq!(status, 200, "{saved}");
+    let path = dir.path().join("absst.m");
+    assert_eq!(saved["m_file"], path.display().to_string());
+    let back = servolab::statespace::mfile::read(&path).unwrap();
+    assert_eq!(back.predicted_rms_error_counts, Some(rms));
+    let shown: Vec<f64> = e["gain"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(back.design.gain.iter().copied().collect::<Vec<_>>(), shown);
+    let (status, again) = post_json(port, "/api/ss/save", &save);
+    assert_eq!(status, 400, "{again}");
+
+    let three = spec.replace(
+        r#"{"kind":"damping_frequency","zeta":0.7,"wn_rad_s":12}"#,
+        r#"{"kind":"damping_frequency","zeta":0.7,"wn_rad_s":12},{"kind":"s_plane","re":-30,"im":0}"#,
+    );
+    let body = format!(r#"{{"seq":6,"spec":{three},"rig":{{"enabled":false,"vary":0,"seed":0}}}}"#);
+    let (status, refused) = post_json(port, "/api/ss/evaluate", &body);
+    assert_eq!(status, 422, "{refused}");
+    assert!(
+        refused["error"]
+            .as_str()
+            .unwrap()
+            .contains("give exactly 2"),
+        "{refused}"
+    );
+}
+
 #[test]
 fn a_busy_port_is_a_clear_error() {
     let first = Studio::bind(&StudioConfig {
@@ -166,6 +276,8 @@ fn random_request(rng: &mut ChaCha8Rng, port: u16, seq: &mut u64) -> (Vec<u8>, b
         "/api/gain",
         "/api/form",
         "/api/save",
+        "/api/ss/evaluate",
+        "/api/ss/save",
         "/api/start",
         "/studio.js",
         "/x",
@@ -191,7 +303,20 @@ fn random_request(rng: &mut ChaCha8Rng, port: u16, seq: &mut u64) -> (Vec<u8>, b
                 evaluate_body(*seq, &controller).as_bytes(),
             )
         }
-        1..=30 => {
+        1 => {
+            // A real Part II design with random poles, estimator and structure.
+            *seq += 1;
+            let spec = random_spec(rng);
+            let body = format!(
+                r#"{{"seq":{},"spec":{spec},"rig":{{"enabled":{},"vary":{},"seed":{}}}}}"#,
+                *seq,
+                rng.random_bool(0.5),
+                rng.random_range(0.0..0.5),
+                rng.random_range(0..100)
+            );
+            request(port, "POST", "/api/ss/evaluate", &[], body.as_bytes())
+        }
+        2..=30 => {
             let mut body = vec![0u8; rng.random_range(0..512)];
             rng.fill_bytes(&mut body);
             request(port, method, path, &[], &body)
@@ -207,6 +332,9 @@ fn random_request(rng: &mut ChaCha8Rng, port: u16, seq: &mut u64) -> (Vec<u8>, b
                 r#"{"controller":{"kind":"lead","a":0,"b":0,"K":1},"initials":"../x","folder":"/"}"#.to_string(),
                 r#"[1,2,3]"#.to_string(),
                 r#"null"#.to_string(),
+                format!(r#"{{"seq":1,"spec":{},"rig":{{"enabled":true,"vary":0,"seed":0}}}}"#, random_spec(rng)).replace("0.", "9e9"),
+                r#"{"seq":2,"spec":{"gain":{"kind":"lqr","state_max":[],"command_max_v":0},"estimator":"reduced","estimator_source":{"source":"kalman","noise":{"process_variance_v2":-1,"measurement_variance_counts2":0}},"integral":"none","feedforward":"nbar","friction_feedforward_v":null},"rig":{"enabled":true,"vary":0,"seed":0}}"#.to_string(),
+                format!(r#"{{"spec":{},"initials":"../x","folder":"/"}}"#, random_spec(rng)),
                 format!(r#"{{"seq":1,"controller":{LEAD},"move":{{"kind":"zero","index":7,"z":[0.5,0]}},"rig":{{"enabled":false,"vary":0,"seed":0}}}}"#),
             ];
             let body = &bodies[rng.random_range(0..bodies.len())];
@@ -242,6 +370,68 @@ fn random_request(rng: &mut ChaCha8Rng, port: u16, seq: &mut u64) -> (Vec<u8>, b
         }
     };
     (raw, false)
+}
+
+/// A random Part II design as the page sends it: poles by ζ/ωn (some far off or unstable) or
+/// Bryson's maxima (some zero or negative), any estimator with poles or Kalman noise, integral
+/// action or not, either reference input; lists of the wrong length are the core's to refuse.
+fn random_spec(rng: &mut ChaCha8Rng) -> String {
+    let pair = |rng: &mut ChaCha8Rng| {
+        format!(
+            r#"{{"kind":"damping_frequency","zeta":{},"wn_rad_s":{}}}"#,
+            rng.random_range(-0.5..1.5),
+            rng.random_range(-5.0..200.0)
+        )
+    };
+    let real = |rng: &mut ChaCha8Rng| {
+        format!(
+            r#"{{"kind":"{}","re":{},"im":0}}"#,
+            ["s_plane", "z_plane"][rng.random_range(0..2)],
+            rng.random_range(-60.0..1.2)
+        )
+    };
+    let list = |rng: &mut ChaCha8Rng| {
+        let n = rng.random_range(0..4);
+        let items: Vec<String> = (0..n)
+            .map(|_| {
+                if rng.random_bool(0.6) {
+                    pair(rng)
+                } else {
+                    real(rng)
+                }
+            })
+            .collect();
+        format!("[{}]", items.join(","))
+    };
+    let gain = if rng.random_bool(0.7) {
+        format!(r#"{{"kind":"pole_placement","poles":{}}}"#, list(rng))
+    } else {
+        let n = rng.random_range(1..4);
+        let maxima: Vec<String> = (0..n)
+            .map(|_| rng.random_range(-10.0..3000.0).to_string())
+            .collect();
+        format!(
+            r#"{{"kind":"lqr","state_max":[{}],"command_max_v":{}}}"#,
+            maxima.join(","),
+            rng.random_range(-1.0..10.0)
+        )
+    };
+    let source = if rng.random_bool(0.5) {
+        format!(r#"{{"source":"poles","poles":{}}}"#, list(rng))
+    } else {
+        format!(
+            r#"{{"source":"kalman","noise":{{"process_variance_v2":{},"measurement_variance_counts2":{}}}}}"#,
+            rng.random_range(-0.1..1.0),
+            rng.random_range(-0.1..1.0)
+        )
+    };
+    format!(
+        r#"{{"gain":{gain},"estimator":"{}","estimator_source":{source},"integral":{},"feedforward":"{}","friction_feedforward_v":{}}}"#,
+        ["none", "prediction", "current", "reduced"][rng.random_range(0..4)],
+        ["null", r#""conditional_integration""#, r#""none""#][rng.random_range(0..3)],
+        ["nbar", "trajectory"][rng.random_range(0..2)],
+        ["null", "0.15", "-1"][rng.random_range(0..3)]
+    )
 }
 
 #[test]

@@ -309,7 +309,7 @@ fn label_point(
 
 /// The ζ/ωn grid, mirrored to the lower half, with every other curve labelled (ωn on the unit
 /// disk, ζ near z = 1, so that the labels stay apart).
-fn with_grid(mut plot: Plot, grid: &ZPlaneGrid, view: RootLocusView) -> Plot {
+pub(crate) fn with_grid(mut plot: Plot, grid: &ZPlaneGrid, view: RootLocusView) -> Plot {
     let window = plot.x.range.zip(plot.y.range);
     for curve in grid.damping_curves.iter().chain(&grid.frequency_curves) {
         let x: Vec<f64> = curve
@@ -548,15 +548,19 @@ pub(crate) fn root_locus_plot(
 
 /// The closed-loop unit-step response (its first 126 samples); `kind` names the form.
 pub(crate) fn step_plot(step: &StepAnalysis, kind: &str) -> Plot {
-    let s = &step.response;
-    let n = s.time_s.len().min(126);
+    step_samples_plot(&step.response.time_s, &step.response.output, kind)
+}
+
+/// The closed-loop unit-step response `(time_s, output)` (its first 126 samples).
+pub(crate) fn step_samples_plot(time_s: &[f64], output: &[f64], kind: &str) -> Plot {
+    let n = time_s.len().min(output.len()).min(126);
     Plot::new(Axis::linear("t (s)"), Axis::linear("y/r (dimensionless)"))
         .titled(&format!("{kind} closed-loop step"))
         .without_legend()
         .with_series(Series::line(
             "step response",
-            s.time_s[..n].to_vec(),
-            s.output[..n].to_vec(),
+            time_s[..n].to_vec(),
+            output[..n].to_vec(),
         ))
         .with_guide(Orientation::Horizontal, 1.0, "1")
         .sized(310, 310)

@@ -217,7 +217,7 @@ pub(super) fn selection_section(r: &RunResult, figures: &mut Figures) -> Result<
     Ok(Section::new("selection", "Model order selection", blocks))
 }
 
-pub(super) fn unit_circle() -> Series {
+pub(crate) fn unit_circle() -> Series {
     let (x, y): (Vec<f64>, Vec<f64>) = (0..=240)
         .map(|i| {
             let t = i as f64 / 240.0 * std::f64::consts::TAU;
@@ -231,7 +231,7 @@ pub(super) fn unit_circle() -> Series {
 }
 
 /// The axes of a full z-plane view: the unit disk and a margin.
-pub(super) fn z_axes() -> (Axis, Axis) {
+pub(crate) fn z_axes() -> (Axis, Axis) {
     (
         Axis::linear("Re z (dimensionless)").with_range(-1.25, 1.25),
         Axis::linear("Im z (dimensionless)").with_range(-1.25, 1.25),

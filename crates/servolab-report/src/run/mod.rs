@@ -17,7 +17,7 @@
 mod compare;
 pub(crate) mod design;
 mod hold;
-mod identification;
+pub(crate) mod identification;
 mod state_space;
 pub(crate) mod summary;
 pub(crate) mod trajectory;

@@ -1,0 +1,746 @@
+//! Part II in the studio: a state-space design as the page edits it ([`StateSpaceSpec`]: the
+//! gain by pole placement or by LQR with Bryson's maxima, the estimator and its gain, integral
+//! action, how the reference enters), the designs it starts from, and its evaluation and save.
+//!
+//! The page does no control math: every design is made by the core's
+//! [`servolab::statespace::design::design`], run by the report's
+//! [`servolab_report::single_state_space::analyze_state_space`] (the design model, its unit
+//! step and the rig, as `servolab run`'s Part II runs them), and saved by the core's
+//! [`servolab::statespace::mfile`] writer, the file `servolab statespace -o` and `servolab run`
+//! write.
+//!
+//! **The design model and the starting designs.** A run folder whose `controllers/` holds Part
+//! II files (`<initials>ss….m`) gives the design model they were made on (their `Phi`, `Gam`,
+//! `H`) and its designs: each file with the structure its `summary.json` row states (the
+//! poles or Bryson's maxima, the estimator, integral action, the reference input). A structure
+//! is checked by designing it again: where the gain K (with Ki) or the estimator gain L differs
+//! from the file's by more than [`REPRODUCE_TOLERANCE`] (relative), e.g. a run whose
+//! `[statespace]` Kalman noise was not the default, that part is placed at the file's own
+//! closed-loop or estimator poles (a single-output design's gains are fixed by its poles), and
+//! the design's note says so. Otherwise the studio realizes its model as `servolab run` does
+//! ([`servolab::pipeline::state_space::realize`]) and offers `servolab run`'s four designs
+//! with the default `[statespace]` table for ζ 0.7 and the reference's suggested ωn.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use servolab::export::Overwrite;
+use servolab::lti::{Discrete, TransferFunction};
+use servolab::pipeline::config::StateSpaceConfig;
+use servolab::pipeline::state_space::{GainChoice, StateSpaceInputs, design_specs, realize};
+use servolab::statespace::design::{
+    AntiWindup, Design, DesignSpec, EstimatorSpec, FeedbackSpec, Feedforward, design,
+};
+use servolab::statespace::estimator::{EstimatorKind, EstimatorSource, GainForm};
+use servolab::statespace::mfile;
+use servolab::statespace::place::{PlacementMethod, PoleSpec};
+use servolab::statespace::riccati::{KalmanNoise, bryson_weights};
+use servolab::statespace::{ComplexValue, StateSpace};
+use servolab_report::single::Miss;
+use servolab_report::single_state_space::{StateSpaceAnalysis, analyze_state_space};
+
+use crate::api::{ApiError, ApiResult, Context, MAX_ABS_VALUE, RigRequest};
+
+/// The most poles (or Bryson maxima) one list of a request may hold.
+pub const MAX_LIST: usize = 12;
+/// The relative difference of gains under which a design made again reproduces a run's file.
+pub const REPRODUCE_TOLERANCE: f64 = 1e-6;
+
+/// How the state-feedback gain is chosen (the JSON of `summary.json`'s `structure.gain`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GainSpec {
+    /// Place the closed-loop poles (n of them, n + 1 with integral action).
+    PolePlacement {
+        /// The poles.
+        poles: Vec<PoleSpec>,
+    },
+    /// `dlqr` with Bryson's weights.
+    Lqr {
+        /// The largest acceptable value of each state (the integrator's last).
+        state_max: Vec<f64>,
+        /// The largest acceptable command, volts.
+        command_max_v: f64,
+    },
+}
+
+/// A state-space design as the page edits it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateSpaceSpec {
+    /// The gain.
+    pub gain: GainSpec,
+    /// The estimator.
+    pub estimator: EstimatorKind,
+    /// Its gain's source: poles, or the steady-state Kalman filter's noise.
+    pub estimator_source: EstimatorSource,
+    /// Integral action with its anti-windup, or none.
+    pub integral: Option<AntiWindup>,
+    /// How the reference enters.
+    pub feedforward: Feedforward,
+    /// Friction feed-forward level, volts, or none.
+    pub friction_feedforward_v: Option<f64>,
+}
+
+fn check_values(what: &str, values: &[f64]) -> ApiResult<()> {
+    if values.len() > MAX_LIST {
+        return Err(ApiError::bad(format!(
+            "{what}: {} values, at most {MAX_LIST}",
+            values.len()
+        )));
+    }
+    match values
+        .iter()
+        .find(|v| !(v.is_finite() && v.abs() <= MAX_ABS_VALUE))
+    {
+        Some(v) => Err(ApiError::bad(format!(
+            "{what}: {v} must be a finite number within ±{MAX_ABS_VALUE}"
+        ))),
+        None => Ok(()),
+    }
+}
+
+fn pole_values(poles: &[PoleSpec]) -> Vec<f64> {
+    let values: Vec<f64> = poles
+        .iter()
+        .flat_map(|p| match *p {
+            PoleSpec::DampingFrequency { zeta, wn_rad_s } => [zeta, wn_rad_s],
+            PoleSpec::SPlane { re, im } | PoleSpec::ZPlane { re, im } => [re, im],
+        })
+        .collect();
+    values
+}
+
+impl StateSpaceSpec {
+    /// Refuses lists longer than [`MAX_LIST`] and values that are not finite or beyond
+    /// [`MAX_ABS_VALUE`] (the core judges the rest).
+    fn check(&self) -> ApiResult<()> {
+        let lists: [(&str, &[PoleSpec]); 2] = [
+            (
+                "the closed-loop poles",
+                match &self.gain {
+                    GainSpec::PolePlacement { poles } => poles,
+                    GainSpec::Lqr { .. } => &[],
+                },
+            ),
+            (
+                "the estimator poles",
+                match &self.estimator_source {
+                    EstimatorSource::Poles { poles } => poles,
+                    EstimatorSource::Kalman { .. } => &[],
+                },
+            ),
+        ];
+        for (what, poles) in lists {
+            if poles.len() > MAX_LIST {
+                return Err(ApiError::bad(format!(
+                    "{what}: {} entries, at most {MAX_LIST}",
+                    poles.len()
+                )));
+            }
+            for p in pole_values(poles).chunks(2) {
+                check_values(what, p)?;
+            }
+        }
+        if let GainSpec::Lqr {
+            state_max,
+            command_max_v,
+        } = &self.gain
+        {
+            check_values("Bryson's maxima", state_max)?;
+            check_values("Bryson's command maximum", &[*command_max_v])?;
+        }
+        if let EstimatorSource::Kalman { noise } = &self.estimator_source {
+            check_values(
+                "the Kalman filter's noise",
+                &[
+                    noise.process_variance_v2,
+                    noise.measurement_variance_counts2,
+                ],
+            )?;
+        }
+        check_values(
+            "the friction feed-forward",
+            self.friction_feedforward_v.as_slice(),
+        )
+    }
+
+    /// The core's specification (Bryson's maxima made weights).
+    fn design_spec(&self) -> servolab::Result<DesignSpec> {
+        let feedback = match &self.gain {
+            GainSpec::PolePlacement { poles } => FeedbackSpec::Poles(poles.clone()),
+            GainSpec::Lqr {
+                state_max,
+                command_max_v,
+            } => {
+                let (q, r) = bryson_weights(state_max, *command_max_v)?;
+                FeedbackSpec::Lqr {
+                    state_weights: q.diagonal().iter().copied().collect(),
+                    command_weight: r,
+                }
+            }
+        };
+        Ok(DesignSpec {
+            feedback,
+            method: PlacementMethod::OrthogonalHessenberg,
+            estimator: EstimatorSpec {
+                kind: self.estimator,
+                source: self.estimator_source.clone(),
+            },
+            integral: self.integral,
+            feedforward: self.feedforward,
+            friction_feedforward_v: self.friction_feedforward_v,
+        })
+    }
+
+    fn gain_choice(&self) -> GainChoice {
+        match &self.gain {
+            GainSpec::PolePlacement { poles } => GainChoice::PolePlacement {
+                poles: poles.clone(),
+            },
+            GainSpec::Lqr {
+                state_max,
+                command_max_v,
+            } => GainChoice::Lqr {
+                state_max: state_max.clone(),
+                command_max_v: *command_max_v,
+            },
+        }
+    }
+
+    /// The design's name in the panels' titles, in the words of `servolab run`'s Part II names.
+    pub fn name(&self) -> String {
+        let mut name = match self.gain {
+            GainSpec::PolePlacement { .. } => "pole placement".to_string(),
+            GainSpec::Lqr { .. } => "LQR".to_string(),
+        };
+        name.push_str(match self.feedforward {
+            Feedforward::Nbar => ", N̄",
+            Feedforward::Trajectory => ", feed-forward",
+        });
+        if self.integral.is_some() {
+            name.push_str(", integral");
+        }
+        name
+    }
+
+    fn from_design_spec(spec: &DesignSpec, gain: &GainChoice) -> StateSpaceSpec {
+        StateSpaceSpec {
+            gain: match gain {
+                GainChoice::PolePlacement { poles } => GainSpec::PolePlacement {
+                    poles: poles.clone(),
+                },
+                GainChoice::Lqr {
+                    state_max,
+                    command_max_v,
+                } => GainSpec::Lqr {
+                    state_max: state_max.clone(),
+                    command_max_v: *command_max_v,
+                },
+            },
+            estimator: spec.estimator.kind,
+            estimator_source: spec.estimator.source.clone(),
+            integral: spec.integral,
+            feedforward: spec.feedforward,
+            friction_feedforward_v: spec.friction_feedforward_v,
+        }
+    }
+}
+
+/// A Part II design to start from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StartStateSpace {
+    /// Its name (the run's, e.g. `pole placement, feed-forward`).
+    pub name: String,
+    /// The design as the page edits it.
+    pub spec: StateSpaceSpec,
+    /// Where it came from, and anything changed to reproduce the run's file.
+    pub note: String,
+}
+
+/// Part II's starting point (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpaceStart {
+    /// The design model, or why there is none.
+    pub plant: Result<StateSpace, String>,
+    /// Where the design model came from, in words.
+    pub plant_words: String,
+    /// The designs to start from.
+    pub designs: Vec<StartStateSpace>,
+}
+
+/// Part II's starting point for a session (module doc): the run folder's Part II files when
+/// `from` holds some, else `servolab run`'s designs on `plant`. Files read are added to
+/// `inputs`.
+pub fn start(
+    from: Option<&Path>,
+    plant: &TransferFunction<Discrete>,
+    target: (f64, f64),
+    inputs: &mut Vec<PathBuf>,
+) -> StateSpaceStart {
+    if let Some(dir) = from
+        && let Some(found) = from_run_folder(dir, plant, inputs)
+    {
+        return found;
+    }
+    match defaults(plant, target) {
+        Ok(s) => s,
+        Err(e) => StateSpaceStart {
+            plant: Err(format!(
+                "the model has no state-space realization ({e}): Part II needs a strictly \
+                 proper model"
+            )),
+            plant_words: String::new(),
+            designs: Vec::new(),
+        },
+    }
+}
+
+fn defaults(
+    plant: &TransferFunction<Discrete>,
+    (zeta, wn): (f64, f64),
+) -> servolab::Result<StateSpaceStart> {
+    let realization = realize("the model", plant)?;
+    let reference = servolab::build_trajectory(
+        &servolab::trajectory::TrajectorySpec::brief(),
+        plant.time_base(),
+    )?;
+    let config = StateSpaceConfig::default();
+    let inputs = StateSpaceInputs {
+        model: ("the model", plant),
+        reference: &reference,
+        target: servolab::design::targets::PoleTarget {
+            damping_ratio: zeta,
+            natural_frequency_rad_s: wn,
+        },
+        friction_v: None,
+        command_limit_v: servolab::brief::COMMAND_LIMIT_V,
+        config: &config,
+    };
+    let designs = design_specs(&realization, &inputs)
+        .into_iter()
+        .map(|(name, spec, gain)| StartStateSpace {
+            note: format!(
+                "servolab run's design \"{name}\" on the studio's model (default [statespace] \
+                 table, ζ {zeta}, ωn {} rad/s)",
+                servolab_report::format::number(wn, 4)
+            ),
+            name,
+            spec: StateSpaceSpec::from_design_spec(&spec, &gain),
+        })
+        .collect();
+    Ok(StateSpaceStart {
+        plant_words: format!(
+            "the studio's model realized in states {}",
+            realization.state_names.join(", ")
+        ),
+        plant: Ok(realization.system),
+        designs,
+    })
+}
+
+/// The run's Part II files with their `summary.json` structures (module doc); `None` when the
+/// folder holds no readable Part II file.
+fn from_run_folder(
+    dir: &Path,
+    plant: &TransferFunction<Discrete>,
+    inputs: &mut Vec<PathBuf>,
+) -> Option<StateSpaceStart> {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).ok()?).ok()?;
+    let rows = summary["designs"].as_array()?;
+    let mut model: Option<StateSpace> = None;
+    let mut designs = Vec::new();
+    for structure in rows
+        .iter()
+        .map(|r| &r["structure"])
+        .filter(|s| s.is_object())
+    {
+        let (Some(file), Some(name)) = (structure["file"].as_str(), structure["name"].as_str())
+        else {
+            continue;
+        };
+        let path = dir.join(servolab::pipeline::CONTROLLERS_FOLDER).join(file);
+        let Ok(back) = mfile::read(&path) else {
+            continue;
+        };
+        let Ok(gain) = serde_json::from_value::<GainSpec>(structure["gain"].clone()) else {
+            continue;
+        };
+        let plant_of_file = named_states(back.design.plant.clone(), plant);
+        if model.is_none() {
+            model = Some(plant_of_file.clone());
+        }
+        let kalman = structure["estimator_source"]
+            .as_str()
+            .is_some_and(|s| s.contains("Kalman"));
+        let (spec, note) = reproduce(&plant_of_file, &back.design, gain, kalman);
+        designs.push(StartStateSpace {
+            name: name.to_string(),
+            spec,
+            note: format!("the run's {} ({}){note}", path.display(), name),
+        });
+    }
+    let plant = model?;
+    Some(StateSpaceStart {
+        plant_words: format!(
+            "the design model of the run's Part II files in {} (states {})",
+            dir.join(servolab::pipeline::CONTROLLERS_FOLDER).display(),
+            plant.state_names.join(", ")
+        ),
+        plant: Ok(plant),
+        designs,
+    })
+    .inspect(|_| {
+        inputs.push(dir.join("summary.json"));
+    })
+}
+
+/// The file's system with the state names of the model's realization when the two are the
+/// same system (the run's design model is its chosen model), else `state 1`, ….
+fn named_states(system: StateSpace, model: &TransferFunction<Discrete>) -> StateSpace {
+    let Ok(r) = realize("", model) else {
+        return system;
+    };
+    let same = r.system.order() == system.order()
+        && close(r.system.phi.as_slice(), system.phi.as_slice(), 1e-9)
+        && close(r.system.gamma.as_slice(), system.gamma.as_slice(), 1e-9)
+        && close(r.system.h.as_slice(), system.h.as_slice(), 1e-9);
+    if same {
+        StateSpace {
+            state_names: r.state_names,
+            ..system
+        }
+    } else {
+        system
+    }
+}
+
+/// Whether `a` and `b` agree to `tolerance` relative to the larger norm.
+fn close(a: &[f64], b: &[f64], tolerance: f64) -> bool {
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let diff: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    a.len() == b.len() && norm(&diff) <= tolerance * norm(a).max(norm(b)).max(f64::MIN_POSITIVE)
+}
+
+/// The z-plane points of `poles` for a [`PoleSpec`] list (a complex pair once).
+fn z_points(poles: &[ComplexValue]) -> Vec<PoleSpec> {
+    poles
+        .iter()
+        .filter(|z| z.im >= 0.0)
+        .map(|z| PoleSpec::ZPlane { re: z.re, im: z.im })
+        .collect()
+}
+
+/// The structure `gain` of the file's `file` design as a page spec that designs the same gains
+/// (module doc), and a note of what had to be placed at the file's poles.
+fn reproduce(
+    plant: &StateSpace,
+    file: &Design,
+    gain: GainSpec,
+    kalman: bool,
+) -> (StateSpaceSpec, String) {
+    let estimator = file.estimator.as_ref();
+    let mut spec = StateSpaceSpec {
+        gain,
+        estimator: estimator.map_or(EstimatorKind::None, |e| e.kind),
+        estimator_source: match estimator {
+            Some(_) if kalman => EstimatorSource::Kalman {
+                noise: StateSpaceConfig::default().kalman_noise(),
+            },
+            Some(e) => EstimatorSource::Poles {
+                poles: z_points(&e.poles),
+            },
+            None => EstimatorSource::Poles { poles: Vec::new() },
+        },
+        integral: file.integral.map(|(_, aw)| aw),
+        feedforward: file.feedforward,
+        friction_feedforward_v: file.friction_feedforward_v,
+    };
+    let gains = |d: &Design| -> (Vec<f64>, Vec<f64>) {
+        let mut k: Vec<f64> = d.gain.iter().copied().collect();
+        k.extend(d.integral.map(|(ki, _)| ki));
+        let l = d
+            .estimator
+            .as_ref()
+            .map_or(Vec::new(), |e| e.gain.iter().copied().collect());
+        (k, l)
+    };
+    let (file_k, file_l) = gains(file);
+    let mut notes = Vec::new();
+    let made = spec
+        .design_spec()
+        .and_then(|s| design(plant, &s))
+        .map(|d| gains(&d));
+    let (k_ok, l_ok) = match &made {
+        Ok((k, l)) => (
+            close(k, &file_k, REPRODUCE_TOLERANCE),
+            close(l, &file_l, REPRODUCE_TOLERANCE),
+        ),
+        Err(_) => (false, false),
+    };
+    if !k_ok {
+        spec.gain = GainSpec::PolePlacement {
+            poles: z_points(&file.closed_loop_poles),
+        };
+        notes.push("the gain placed at the file's closed-loop poles");
+    }
+    if !l_ok && let Some(e) = estimator {
+        spec.estimator_source = EstimatorSource::Poles {
+            poles: z_points(&e.poles),
+        };
+        notes.push("the estimator placed at the file's estimator poles");
+    }
+    let note = if notes.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; its structure does not design the file's gains again, so: {}",
+            notes.join(", ")
+        )
+    };
+    (spec, note)
+}
+
+/// Evaluate a state-space design.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateSpaceRequest {
+    /// The page's sequence number (shared with Part I's: the newest wins).
+    pub seq: u64,
+    /// The design.
+    pub spec: StateSpaceSpec,
+    /// The rig.
+    pub rig: RigRequest,
+}
+
+/// The panels of a state-space evaluation as SVG.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpacePanels {
+    /// The z-plane: the unit disk and near z = 1.
+    pub poles: Vec<String>,
+    /// The unit step on the model.
+    pub step: Vec<String>,
+    /// Tracking, error and command.
+    pub run: Vec<String>,
+}
+
+/// The headline figures of a state-space design.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StateSpaceHeadline {
+    /// RMS error on the model, counts.
+    pub rms_model_counts: f64,
+    /// RMS error on the rig, counts.
+    pub rms_rig_counts: Option<f64>,
+    /// Whether every closed-loop and estimator pole is inside the unit circle.
+    pub closed_loop_stable: bool,
+}
+
+/// The answer to a [`StateSpaceRequest`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpaceEvaluation {
+    /// The request's sequence number.
+    pub seq: u64,
+    /// The design evaluated.
+    pub spec: StateSpaceSpec,
+    /// Its name.
+    pub name: String,
+    /// The structure in one line (the lab file's comment).
+    pub structure: String,
+    /// The lab file's name, `<initials>ss….m`.
+    pub file_name: String,
+    /// The design model's states.
+    pub state_names: Vec<String>,
+    /// K.
+    pub gain: Vec<f64>,
+    /// Ki.
+    pub integral_gain: Option<f64>,
+    /// N̄.
+    pub nbar: f64,
+    /// The estimator's gain and which form it is.
+    pub estimator_gain: Option<(GainForm, Vec<f64>)>,
+    /// The closed-loop poles (the integrator's included).
+    pub closed_loop_poles: Vec<ComplexValue>,
+    /// The estimator-error poles.
+    pub estimator_poles: Vec<ComplexValue>,
+    /// The panels.
+    pub panels: StateSpacePanels,
+    /// The figures table: figure, predicted, on the rig.
+    pub table: Vec<Vec<String>>,
+    /// Every missed specification.
+    pub misses: Vec<Miss>,
+    /// The headline figures.
+    pub headline: StateSpaceHeadline,
+    /// The rig, in words.
+    pub rig: String,
+}
+
+/// Save a state-space design as its lab file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateSpaceSaveRequest {
+    /// The design.
+    pub spec: StateSpaceSpec,
+    /// Lower-case initials.
+    pub initials: String,
+    /// The folder (relative to where the studio was started, or absolute).
+    pub folder: String,
+    /// Replace an existing file (never an input file).
+    #[serde(default)]
+    pub replace: bool,
+}
+
+/// What a state-space save wrote.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateSpaceSaved {
+    /// The `.m` file.
+    pub m_file: String,
+    /// The RMS the file states.
+    pub predicted_rms_error_counts: f64,
+}
+
+fn draw(f: &servolab_report::single::Figure) -> ApiResult<Vec<String>> {
+    f.render_panels()
+        .map_err(|e| ApiError::bad(format!("cannot draw a panel: {e}")))
+}
+
+impl Context {
+    fn state_space_plant(&self) -> ApiResult<&StateSpace> {
+        self.state_space.as_ref().map_err(|why| ApiError {
+            status: 422,
+            error: why.clone(),
+        })
+    }
+
+    fn state_space_design(&self, spec: &StateSpaceSpec) -> ApiResult<Design> {
+        spec.check()?;
+        let plant = self.state_space_plant()?;
+        spec.design_spec()
+            .and_then(|s| design(plant, &s))
+            .map_err(|e| ApiError::design(&e))
+    }
+
+    /// Answers a [`StateSpaceRequest`].
+    ///
+    /// # Errors
+    /// 400 for values out of range; 422 for a design the core cannot make or run.
+    pub fn evaluate_state_space(
+        &self,
+        request: &StateSpaceRequest,
+    ) -> ApiResult<StateSpaceEvaluation> {
+        let d = self.state_space_design(&request.spec)?;
+        let (options, rig) = self.options(&request.rig)?;
+        let name = request.spec.name();
+        let a = analyze_state_space(&name, request.spec.gain_choice(), &d, &options)
+            .map_err(|e| ApiError::design(&e))?;
+        answer(request, a, rig)
+    }
+
+    /// Answers a [`StateSpaceSaveRequest`]: writes `<initials>ss….m` (never over an input file;
+    /// an existing file only with `replace`).
+    ///
+    /// # Errors
+    /// 400 for bad initials, an input file or an existing file; 422 for a design the core
+    /// cannot make or run.
+    pub fn save_state_space(
+        &self,
+        request: &StateSpaceSaveRequest,
+        is_input: impl Fn(&Path) -> bool,
+    ) -> ApiResult<StateSpaceSaved> {
+        let d = self.state_space_design(&request.spec)?;
+        let name =
+            mfile::file_name(&request.initials, &d).map_err(|e| ApiError::bad(e.to_string()))?;
+        let folder = PathBuf::from(&request.folder);
+        let path = folder.join(name);
+        if is_input(&path) {
+            return Err(ApiError::bad(format!(
+                "{} is one of the studio's input files: save to another folder",
+                path.display()
+            )));
+        }
+        let (options, _) = self.options(&NO_RIG)?;
+        let a = analyze_state_space(
+            &request.spec.name(),
+            request.spec.gain_choice(),
+            &d,
+            &options,
+        )
+        .map_err(|e| ApiError::design(&e))?;
+        let rms = a.outcome.predicted.metrics.rms_error_counts;
+        std::fs::create_dir_all(&folder).map_err(|e| {
+            ApiError::bad(format!(
+                "cannot create the folder {}: {e}",
+                folder.display()
+            ))
+        })?;
+        let overwrite = if request.replace {
+            Overwrite::Replace
+        } else {
+            Overwrite::Refuse
+        };
+        mfile::write(&path, &d, rms, overwrite)
+            .map_err(|e| ApiError::bad(format!("{e}; tick 'replace' or pick another folder")))?;
+        Ok(StateSpaceSaved {
+            m_file: path.display().to_string(),
+            predicted_rms_error_counts: rms,
+        })
+    }
+}
+
+/// The rig not run (a save needs the model's figures only).
+const NO_RIG: RigRequest = RigRequest {
+    enabled: false,
+    vary: 0.0,
+    seed: 0,
+};
+
+fn answer(
+    request: &StateSpaceRequest,
+    a: StateSpaceAnalysis,
+    rig: String,
+) -> ApiResult<StateSpaceEvaluation> {
+    let panels = StateSpacePanels {
+        poles: draw(&a.pole_figure())?,
+        step: draw(&a.step_figure())?,
+        run: draw(&a.run_figure())?,
+    };
+    let o = &a.outcome;
+    let rig = match &o.lab {
+        Some(_) => rig,
+        None if request.rig.enabled => a.rig_name.clone(),
+        None => rig,
+    };
+    Ok(StateSpaceEvaluation {
+        seq: request.seq,
+        spec: request.spec.clone(),
+        name: o.name.clone(),
+        structure: o.structure.description.clone(),
+        file_name: o.file_name.clone(),
+        state_names: o.design.plant.state_names.clone(),
+        gain: o.gain.clone(),
+        integral_gain: o.integral_gain,
+        nbar: o.nbar,
+        estimator_gain: o
+            .design
+            .estimator
+            .as_ref()
+            .map(|e| (e.form, o.estimator_gain.clone())),
+        closed_loop_poles: o.closed_loop_poles.clone(),
+        estimator_poles: o.estimator_poles.clone(),
+        table: a.figures_table(),
+        misses: a.misses(),
+        headline: StateSpaceHeadline {
+            rms_model_counts: o.predicted.metrics.rms_error_counts,
+            rms_rig_counts: o.lab.as_ref().map(|l| l.metrics.rms_error_counts),
+            closed_loop_stable: a.closed_loop_stable(),
+        },
+        rig,
+        panels,
+    })
+}
+
+/// The Kalman filter's default noise (`servolab run`'s `[statespace]` defaults), for the page's
+/// "Kalman" choice.
+pub fn default_kalman_noise() -> KalmanNoise {
+    StateSpaceConfig::default().kalman_noise()
+}
