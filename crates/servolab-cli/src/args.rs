@@ -48,6 +48,11 @@ pub enum Command {
     /// a damping ratio or natural frequency.
     Rlocus(RlocusArgs),
     /// Bode data of the loop D(z)G(z) with its margins.
+    ///
+    /// The phase is unwrapped (continuous over frequency, as MATLAB's `bode` draws it): on a
+    /// model with the beam mode it carries on below −360° past the mode (down to about −430°
+    /// near the Nyquist frequency for the default lead) rather than jumping back by 360°. The
+    /// report's and the studio's Bode figures draw the same phase.
     Bode(BodeArgs),
     /// Gain and phase margins of the loop D(z)G(z) (every crossover) and closed-loop stability.
     Margins(MarginsArgs),
@@ -65,7 +70,9 @@ pub enum Command {
     Lab(LabCommand),
     /// The interactive designer in the browser (127.0.0.1 only): drag the controller's zeros and
     /// poles on the root locus, set the gain, and see every panel and figure on the model and on
-    /// the virtual rig at once; save the lab's .m and the design JSON.
+    /// the virtual rig at once; save the lab's .m and the design JSON. Part II: a state-space
+    /// design (pole placement or LQR, estimator, integral action, feed-forward), its poles and
+    /// panels on the model and the rig, saved as <initials>ss….m.
     Studio(crate::commands::studio::StudioArgs),
 }
 

@@ -217,9 +217,11 @@ impl StateSpaceAnalysis {
                 format!("{name}: poles near z = 1"),
             ),
         };
+        // No legend over the poles: the markers are said in the figure's words (pole_figure).
         let plot = Plot::new(x, y)
             .titled(&title)
             .square(310)
+            .without_legend()
             .with_series(crate::run::identification::unit_circle());
         let mut plot = with_grid(plot, &self.grid, view);
         let series = [
@@ -248,9 +250,9 @@ impl StateSpaceAnalysis {
         plot
     }
 
-    /// The z-plane on the unit disk and near z = 1: the plant's poles (+), the closed-loop
-    /// poles of the state feedback (□, the integrator's included) and the estimator-error poles
-    /// (○) on the ζ/ωn grid.
+    /// The z-plane on the unit disk and near z = 1: the plant's poles (×, grey), the
+    /// closed-loop poles of the state feedback (■, the integrator's included) and the
+    /// estimator-error poles (○) on the ζ/ωn grid; no legend, so say the markers beside it.
     pub fn pole_figure(&self) -> Figure {
         Figure {
             panels: vec![

@@ -258,7 +258,7 @@ function startSs(start) {
     option.disabled = true;
     option.textContent += ' (' + s.unavailable + ')';
   } else {
-    option.textContent += ' on ' + s.plant_words;
+    $('ss-plant').textContent = 'Design model: ' + s.plant_words + '.';
   }
   $('ss-designs').replaceChildren(...s.designs.map((d, i) => {
     const o = document.createElement('option');

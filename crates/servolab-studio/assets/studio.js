@@ -354,6 +354,11 @@ async function main() {
     studio.claim = { kind: 'loaded', name: start.designs[0].name };
     await evaluate(start.designs[0].controller, null, false);
   }
+  // The page's address may ask for Part II: http://127.0.0.1:PORT/#state-space.
+  if (location.hash === '#state-space' && !$('part').querySelector('option[value="ss"]').disabled) {
+    showMode('ss');
+    if (ss.designs.length) await loadSs(0);
+  }
   document.body.dataset.ready = '1';
 }
 

@@ -9,6 +9,12 @@
 //! number with the `servolab` core and draws every panel with the report's figure code
 //! ([`servolab_report::single`]), so the studio, the report and the CLI cannot disagree.
 //!
+//! Part II ([`state_space`]): a state-space design (pole placement or LQR by Bryson's rule, the
+//! estimator and its gain, integral action, N̄ or trajectory feed-forward) with its closed-loop
+//! and estimator poles on the z-plane, the step, tracking, error and command panels and the
+//! figures table on the model and the rig ([`servolab_report::single_state_space`]), saved as
+//! the lab file `<initials>ss….m`.
+//!
 //! - [`session`]: where it starts (a model file, data, a run folder's model and designs);
 //! - [`api`]: the JSON requests and their answers, independent of HTTP;
 //! - [`edit`]: a controller's roots and moving one;

@@ -384,7 +384,7 @@ fn from_run_folder(
     let plant = model?;
     Some(StateSpaceStart {
         plant_words: format!(
-            "the design model of the run's Part II files in {} (states {})",
+            "that of the run's Part II files in {} (states {})",
             dir.join(servolab::pipeline::CONTROLLERS_FOLDER).display(),
             plant.state_names.join(", ")
         ),

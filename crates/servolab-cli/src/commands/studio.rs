@@ -17,7 +17,8 @@ pub struct StudioArgs {
     #[arg(long)]
     pub data: Option<std::path::PathBuf>,
     /// A run folder (`servolab run -o DIR`): start from its designs, on its chosen model unless
-    /// --model or --data says otherwise.
+    /// --model or --data says otherwise; its Part II designs on the design model of its
+    /// controllers/<initials>ss….m files.
     #[arg(long)]
     pub from: Option<std::path::PathBuf>,
     /// The port on 127.0.0.1 (0: any free port).

@@ -394,7 +394,7 @@ fn bode_caption(name: &str, d: &DesignOutcome) -> String {
     let m = &d.predicted.margins;
     let opt = format::optional;
     format!(
-        "{name}: Bode diagram of the loop with its margins (|GM| {} dB at {} rad/s, PM {}° at {} rad/s) and the closed loop's magnitude.",
+        "{name}: Bode diagram of the loop with its margins (|GM| {} dB at {} rad/s, PM {}° at {} rad/s) and the closed loop's magnitude. The phase is unwrapped (continuous over frequency, as MATLAB's bode draws it): with the beam mode in the model it carries on below −360° rather than jumping back by 360°.",
         opt(m.gain_margin.map(|g| g.gain_margin_db.abs()), 3),
         opt(m.gain_margin.map(|g| g.phase_crossover_rad_s), 3),
         opt(m.phase_margin.map(|p| p.phase_margin_deg), 3),
