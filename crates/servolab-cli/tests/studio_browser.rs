@@ -213,7 +213,12 @@ fn studio_part_two_state_space_in_headless_chromium() {
         before["poles"]
             .as_str()
             .unwrap()
-            .contains("estimator poles")
+            .contains("poles near z = 1")
+    );
+    let estimator_poles = page.eval("studio.ss.last.estimator_poles.length");
+    assert_eq!(
+        estimator_poles, 4,
+        "the design model's 4 states, a current estimator"
     );
 
     // The controller's ωn, 3 rad/s up.
