@@ -23,7 +23,7 @@
 //! let gain = GainChoice::PolePlacement { poles: vec![] };
 //! let options = AnalysisOptions { rig: None, ..AnalysisOptions::default() };
 //! let a = analyze_state_space("N̄", gain, &design(&plant, &spec).unwrap(), &options).unwrap();
-//! assert!(a.pole_figure().render().unwrap().svg.contains("closed-loop poles"));
+//! assert!(a.pole_figure().render().unwrap().csv.contains("closed-loop poles"));
 //! ```
 
 use serde::Serialize;
@@ -127,6 +127,30 @@ pub fn analyze_state_space(
         ),
         (None, _) => (None, "rig (not run)".into()),
     };
+    let outcome = outcome_of(name, gain, design, predicted, lab)?;
+    Ok(StateSpaceAnalysis {
+        outcome,
+        step,
+        open_loop_poles: eigenvalues(&plant.phi)?
+            .into_iter()
+            .map(Into::into)
+            .collect(),
+        grid: default_z_plane_grid(plant.sample_time_s)?,
+        reference,
+        rig_name,
+        constraints: options.constraints,
+        command_limit_v: limit,
+    })
+}
+
+/// The design with its structure and runs, as `servolab run` holds a Part II design.
+fn outcome_of(
+    name: &str,
+    gain: GainChoice,
+    design: &Design,
+    predicted: SimulationRun,
+    lab: Option<servolab::pipeline::state_space::StateSpaceLab>,
+) -> std::result::Result<StateSpaceOutcome, servolab::Error> {
     let estimator = design.estimator.as_ref();
     let file_name = format!("<initials>{}", &mfile::file_name("x", design)?[1..]);
     let structure = StateSpaceStructure {
@@ -145,7 +169,7 @@ pub fn analyze_state_space(
         friction_feedforward_v: design.friction_feedforward_v,
         description: mfile::structure_text(design),
     };
-    let outcome = StateSpaceOutcome {
+    Ok(StateSpaceOutcome {
         name: name.into(),
         file_name,
         structure,
@@ -161,19 +185,6 @@ pub fn analyze_state_space(
         lab,
         ensemble: None,
         design: design.clone(),
-    };
-    Ok(StateSpaceAnalysis {
-        outcome,
-        step,
-        open_loop_poles: eigenvalues(&plant.phi)?
-            .into_iter()
-            .map(Into::into)
-            .collect(),
-        grid: default_z_plane_grid(plant.sample_time_s)?,
-        reference,
-        rig_name,
-        constraints: options.constraints,
-        command_limit_v: limit,
     })
 }
 
