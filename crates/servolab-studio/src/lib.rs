@@ -9,9 +9,17 @@
 //! number with the `servolab` core and draws every panel with the report's figure code
 //! ([`servolab_report::single`]), so the studio, the report and the CLI cannot disagree.
 //!
+//! Part II ([`state_space`]): a state-space design (pole placement or LQR by Bryson's rule, the
+//! estimator and its gain, integral action, N̄ or trajectory feed-forward) with its closed-loop
+//! and estimator poles on the z-plane, the step, tracking, error and command panels and the
+//! figures table on the model and the rig ([`servolab_report::single_state_space`]), saved as
+//! the lab file `<initials>ss….m`.
+//!
 //! - [`session`]: where it starts (a model file, data, a run folder's model and designs);
 //! - [`api`]: the JSON requests and their answers, independent of HTTP;
 //! - [`edit`]: a controller's roots and moving one;
+//! - [`state_space`]: Part II: a state-space design as the page edits it, the designs it
+//!   starts from, its evaluation and its lab file;
 //! - `http`: the routes, the Host/Origin guard, the size cap, superseded requests, the embedded
 //!   page.
 //!
@@ -36,6 +44,7 @@ pub mod edit;
 pub mod error;
 mod http;
 pub mod session;
+pub mod state_space;
 
 use std::net::{Ipv4Addr, SocketAddr, TcpListener};
 use std::sync::Arc;
