@@ -9,8 +9,9 @@
 //! [`servolab::statespace::simulate::simulate`], the rig run is
 //! [`servolab::pipeline::state_space::evaluate_state_space_on_rig`] (the run's own Part II lab
 //! stage) and the missed specifications are those of the design's `summary.json` row
-//! ([`servolab::pipeline::state_space::summary_row`]). A state-space design has no Bode
-//! diagram, margins or Ms here: the core computes them for Part I's D(z) only.
+//! ([`servolab::pipeline::state_space::summary_row`]). The margins and Ms are those of the loop
+//! broken at the plant input ([`servolab::statespace::loop_gain`]); its Bode diagram is not drawn
+//! here.
 //!
 //! ```
 //! use servolab::pipeline::state_space::GainChoice;
@@ -180,6 +181,7 @@ fn outcome_of(
         closed_loop_poles: design.closed_loop_poles.clone(),
         estimator_poles: estimator.map_or(Vec::new(), |e| e.poles.clone()),
         riccati_relative_residual: design.riccati_relative_residual,
+        plant_input_loop: servolab::statespace::loop_gain::plant_input_loop(design).ok(),
         predicted,
         estimator_start_error: Vec::new(),
         lab,
@@ -315,6 +317,7 @@ impl StateSpaceAnalysis {
         let m = lab.map(|l| l.metrics);
         let hold = |s: &LoopSamples| hold_error_counts(s, servolab::pipeline::HOLD_S);
         let yes_no = |b: bool, yes: &str, no: &str| if b { yes } else { no }.to_string();
+        let at_input = self.outcome.plant_input_loop.as_ref();
         vec![
             vec![
                 "RMS error (counts)".into(),
@@ -344,6 +347,21 @@ impl StateSpaceAnalysis {
             vec![
                 "closed loop stable (feedback and estimator poles)".into(),
                 yes_no(self.closed_loop_stable(), "yes", "NO"),
+                "—".into(),
+            ],
+            vec![
+                "|GM| at the plant input (dB)".into(),
+                opt(at_input.and_then(|l| l.gain_margin_db).map(f64::abs), 3),
+                "—".into(),
+            ],
+            vec![
+                "PM at the plant input (°)".into(),
+                opt(at_input.and_then(|l| l.phase_margin_deg), 3),
+                "—".into(),
+            ],
+            vec![
+                "Ms at the plant input".into(),
+                opt(at_input.map(|l| l.sensitivity_peak), 3),
                 "—".into(),
             ],
             vec![

@@ -63,6 +63,9 @@ function showSs(e) {
   }
   setFigure('rms-model', e.headline.rms_model_counts, 4);
   setFigure('rms-rig', e.headline.rms_rig_counts, 4);
+  setFigure('gm', e.headline.gain_margin_db, 4);
+  setFigure('pm', e.headline.phase_margin_deg, 4);
+  setFigure('ms', e.headline.sensitivity_peak, 4);
   $('stable').textContent = e.headline.closed_loop_stable ? 'closed loop stable' : 'closed loop UNSTABLE';
   $('stable').className = e.headline.closed_loop_stable ? '' : 'unstable';
   let text = e.name + ' — ' + e.structure + '. K = ' + vectorText(e.gain);

@@ -477,18 +477,8 @@ fn trajectory_rms_matches_the_python_loop() {
             "lqr_g2_kalman_current_trajectory",
             g2(),
             DesignSpec {
-                feedback: FeedbackSpec::Lqr {
-                    state_weights: vec![1.0 / 2500.0, 1.0 / 2.25e6, 1.0 / 2500.0, 1.0 / 2.25e6],
-                    command_weight: 1.0 / 16.0,
-                },
-                estimator: EstimatorSpec {
-                    kind: EstimatorKind::Current,
-                    source: EstimatorSource::Kalman {
-                        noise: KalmanNoise::default(),
-                    },
-                },
                 feedforward: Feedforward::Trajectory,
-                ..base.clone()
+                ..lqr_kalman_current(&base)
             },
             Some([X0, X0].concat()),
         ),
@@ -501,6 +491,24 @@ fn trajectory_rms_matches_the_python_loop() {
             (rms - expected).abs() <= 1e-9,
             "{name}: {rms} vs {expected}"
         );
+    }
+}
+
+/// LQR with Bryson's weights (50 counts, 1500 counts/s, 4 V) and the current Kalman estimator
+/// on the mode model's four states, the rest from `base`.
+fn lqr_kalman_current(base: &DesignSpec) -> DesignSpec {
+    DesignSpec {
+        feedback: FeedbackSpec::Lqr {
+            state_weights: vec![1.0 / 2500.0, 1.0 / 2.25e6, 1.0 / 2500.0, 1.0 / 2.25e6],
+            command_weight: 1.0 / 16.0,
+        },
+        estimator: EstimatorSpec {
+            kind: EstimatorKind::Current,
+            source: EstimatorSource::Kalman {
+                noise: KalmanNoise::default(),
+            },
+        },
+        ..base.clone()
     }
 }
 
@@ -665,4 +673,161 @@ fn lab_file_round_trips() {
     assert_eq!(run_rms(&d.plant, &back.design, None), rms);
     assert_eq!(mfile::file_name("gps", &d).unwrap(), "gpsssit.m");
     assert!(mfile::parse("Phi = [1 2; 3];\n").is_err());
+}
+
+/// The loop broken at the plant input, L(z), against the controller that runs on the rig: the
+/// plant driven by a chirp-like u(k), the controller fed y(k) and u(k − 1) with r = 0, its
+/// command v(k) equals −L(z) u(k) by L's difference equation to 1e-9 of the largest |v|; and
+/// 1 + L = 0 at the closed-loop poles with the estimator poles (separation principle), to 1e-7
+/// relative to |1 + L|'s scale (|den| at the pole), for every estimator kind, with and without
+/// integral action, and the LQR with the Kalman estimator on the mode model.
+#[test]
+fn plant_input_loop_is_the_running_controller() {
+    use servolab::simulate::LoopController;
+    use servolab::statespace::loop_gain::plant_input_loop;
+    let est = |kind, p| with_estimator(kind, p);
+    let with_integral = |estimator| DesignSpec {
+        feedback: FeedbackSpec::Poles(vec![
+            pair(0.7, 10.0),
+            PoleSpec::SPlane { re: -10.0, im: 0.0 },
+        ]),
+        estimator,
+        // Open, the applied u(k − 1) is never the v(k − 1) computed: conditional integration
+        // would read that as clipping. L is the loop unclipped, where the two integrate alike.
+        integral: Some(AntiWindup::None),
+        ..DesignSpec::default()
+    };
+    let cases: Vec<(&str, StateSpace, DesignSpec)> = vec![
+        ("full state", g1(), DesignSpec::default()),
+        (
+            "prediction",
+            g1(),
+            DesignSpec {
+                estimator: est(EstimatorKind::Prediction, vec![pair(0.7, 30.0)]),
+                ..DesignSpec::default()
+            },
+        ),
+        (
+            "current",
+            g1(),
+            DesignSpec {
+                estimator: est(EstimatorKind::Current, vec![pair(0.6, 25.0)]),
+                ..DesignSpec::default()
+            },
+        ),
+        (
+            "reduced",
+            g1(),
+            DesignSpec {
+                estimator: est(
+                    EstimatorKind::Reduced,
+                    vec![PoleSpec::SPlane { re: -15.0, im: 0.0 }],
+                ),
+                ..DesignSpec::default()
+            },
+        ),
+        (
+            "integral, prediction",
+            g1(),
+            with_integral(est(EstimatorKind::Prediction, vec![pair(0.7, 30.0)])),
+        ),
+        (
+            "integral, current",
+            g1(),
+            with_integral(est(EstimatorKind::Current, vec![pair(0.7, 30.0)])),
+        ),
+        (
+            "LQR, Kalman current, mode model",
+            g2(),
+            lqr_kalman_current(&DesignSpec::default()),
+        ),
+    ];
+    let samples = 200;
+    let zero = Trajectory {
+        position_counts: vec![0.0; samples],
+        velocity_counts_per_s: vec![0.0; samples],
+        acceleration_counts_per_s2: vec![0.0; samples],
+        time_s: (0..samples).map(|k| k as f64 * T).collect(),
+        ..reference()
+    };
+    let u: Vec<f64> = (0..samples)
+        .map(|k| {
+            let t = k as f64 * T;
+            0.5 * (3.0 * t + 0.4 * t * t).sin() + if k == 3 { 1.0 } else { 0.0 }
+        })
+        .collect();
+    for (name, plant, spec) in cases {
+        let d = design(&plant, &spec).unwrap();
+        let found = plant_input_loop(&d).unwrap();
+        let l = &found.loop_gain;
+        // The controller as it runs, on the open loop.
+        let c = StateSpaceController::new(&d, &zero).unwrap();
+        let mut state = c.start();
+        let mut x = DVector::zeros(plant.order());
+        let mut v = Vec::with_capacity(samples);
+        for k in 0..samples {
+            let y = plant.h.dot(&x);
+            let applied_prev = if k == 0 { 0.0 } else { u[k - 1] };
+            v.push(if d.estimator.is_some() {
+                c.command(&mut state, k, 0.0, y, applied_prev)
+            } else {
+                c.command_from_state(&mut state, k, 0.0, y, applied_prev, &x)
+            });
+            x = &plant.phi * &x + &plant.gamma * u[k];
+        }
+        // −L(z) u by its difference equation.
+        let den = l.denominator().descending();
+        let num = l.numerator().descending_padded(den.len());
+        let mut w = vec![0.0; samples];
+        for k in 0..samples {
+            let mut acc = 0.0;
+            for i in 0..den.len() {
+                if k >= i {
+                    acc -= num[i] * u[k - i];
+                    if i > 0 {
+                        acc -= den[i] * w[k - i];
+                    }
+                }
+            }
+            w[k] = acc / den[0];
+        }
+        let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(scale > 1e-3, "{name}: the controller must answer");
+        for k in 0..samples {
+            assert!(
+                (v[k] - w[k]).abs() <= 1e-9 * scale,
+                "{name} k={k}: controller {} vs −L u {}",
+                v[k],
+                w[k]
+            );
+        }
+        // 1 + L = 0 at every closed-loop and estimator pole.
+        let poles: Vec<Complex64> = d
+            .closed_loop_poles
+            .iter()
+            .chain(d.estimator.iter().flat_map(|e| e.poles.iter()))
+            .map(|p| Complex64::new(p.re, p.im))
+            .collect();
+        assert_eq!(poles.len(), den.len() - 1, "{name}: the loop's order");
+        for p in poles {
+            let (n, dd) = (
+                l.numerator().eval_complex(p),
+                l.denominator().eval_complex(p),
+            );
+            let size = l
+                .denominator()
+                .descending()
+                .iter()
+                .fold(0.0f64, |m, a| m.max(a.abs()));
+            assert!(
+                (n + dd).norm() <= 1e-7 * size,
+                "{name}: 1 + L at {p} is {}",
+                (n + dd).norm()
+            );
+        }
+        assert!(
+            found.sensitivity_peak >= 1.0,
+            "{name}: Ms ≥ 1 for L → 0 at π/T"
+        );
+    }
 }

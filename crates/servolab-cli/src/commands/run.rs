@@ -278,7 +278,7 @@ fn print_designs(out: &mut impl Write, r: &RunResult, s: &Summary) -> Result<()>
     writeln!(
         out,
         "(* the submitted design of its form; RMS in counts, peak |v| in V, Part I's K in V/count; \
-         ✗ a missed specification)"
+         GM and PM of the loop cut at the plant input; ✗ a missed specification)"
     )?;
     if !legend.is_empty() {
         writeln!(out, "Part II designs (ss), every one in controllers/:")?;

@@ -2,6 +2,7 @@
 //! and estimator, the z-plane poles, tracking, command and estimator-error figures, predicted
 //! against rig, and what state feedback and feed-forward buy over Part I, from the numbers.
 
+use servolab::design::specs::SpecLimits;
 use servolab::pipeline::RunResult;
 use servolab::pipeline::state_space::{
     Coordinates, ENSEMBLE_SATURATION_LIMIT, ENSEMBLE_SEEDS, ENSEMBLE_VARIATION, FEEDFORWARD,
@@ -9,6 +10,7 @@ use servolab::pipeline::state_space::{
 };
 use servolab::statespace::ComplexValue;
 use servolab::statespace::estimator::GainForm;
+use servolab::statespace::loop_gain::plant_input_loop;
 
 use super::{Figures, lab_label, lab_rig_name};
 use crate::error::Result;
@@ -206,6 +208,7 @@ fn design_table(r: &RunResult, ss: &StateSpaceStage) -> Table {
                 format!("{form} = {}", list(&d.estimator_gain)),
                 poles_text(&d.closed_loop_poles),
                 poles_text(&d.estimator_poles),
+                margins_cell(d),
                 format::number(d.predicted.metrics.rms_error_counts, 4),
                 opt(lab_metrics.map(|m| m.rms_error_counts), 4),
                 opt(lab_metrics.map(|m| m.peak_command_v), 3),
@@ -229,6 +232,7 @@ fn design_table(r: &RunResult, ss: &StateSpaceStage) -> Table {
             "estimator gain",
             "closed-loop poles (z, upper half)",
             "estimator poles (z, upper half)",
+            "|GM| / PM / Ms at the plant input",
             "predicted RMS (counts)",
             &format!("{lab} RMS (counts)"),
             &format!("{lab} peak |v| (V)"),
@@ -249,6 +253,106 @@ fn design_table(r: &RunResult, ss: &StateSpaceStage) -> Table {
         ),
     }
 }
+
+/// |GM| dB / PM ° / Ms of the loop broken at the plant input.
+fn margins_cell(d: &StateSpaceOutcome) -> String {
+    d.plant_input_loop.as_ref().map_or("—".into(), |l| {
+        format!(
+            "{} dB / {}° / {}",
+            format::optional(l.gain_margin_db.map(f64::abs), 3),
+            format::optional(l.phase_margin_deg, 3),
+            format::number(l.sensitivity_peak, 3)
+        )
+    })
+}
+
+/// The best design's loop at the plant input against the lab's margins, and what the same
+/// state feedback would have with the state measured (no estimator in the loop).
+fn margins_text(r: &RunResult, best: &StateSpaceOutcome) -> Option<String> {
+    let at_input = best.plant_input_loop.as_ref()?;
+    let limits = SpecLimits::from_constraints(&r.config.design.constraints);
+    let gm = at_input.gain_margin_db.map(f64::abs);
+    let mut missed = Vec::new();
+    if gm.is_some_and(|g| g < limits.min_gain_margin_db) {
+        missed.push(format!(
+            "|GM| ≥ {} dB",
+            format::number(limits.min_gain_margin_db, 3)
+        ));
+    }
+    if at_input
+        .phase_margin_deg
+        .is_some_and(|p| p < limits.min_phase_margin_deg)
+    {
+        missed.push(format!(
+            "PM ≥ {}°",
+            format::number(limits.min_phase_margin_deg, 3)
+        ));
+    }
+    if at_input.sensitivity_peak > limits.max_sensitivity_peak {
+        missed.push(format!(
+            "Ms ≤ {}",
+            format::number(limits.max_sensitivity_peak, 3)
+        ));
+    }
+    let mut text = format!(
+        " Cut where the command enters the plant, its loop has |GM| {} dB, PM {}° and Ms {}",
+        format::optional(gm, 3),
+        format::optional(at_input.phase_margin_deg, 3),
+        format::number(at_input.sensitivity_peak, 3)
+    );
+    if missed.is_empty() {
+        text.push_str(", within the lab's margins.");
+        return Some(text);
+    }
+    text.push_str(&format!(": short of the lab's {}.", missed.join(", ")));
+    let mut measured = best.design.clone();
+    let Some(estimator) = measured.estimator.take() else {
+        return Some(text);
+    };
+    let Ok(full) = plant_input_loop(&measured) else {
+        return Some(text);
+    };
+    let full_gm = full.gain_margin_db.map(f64::abs);
+    let figures = format!(
+        "|GM| {} dB, PM {}° and Ms {}",
+        format::optional(full_gm, 3),
+        format::optional(full.phase_margin_deg, 3),
+        format::number(full.sensitivity_peak, 3)
+    );
+    let close = |a: Option<f64>, b: Option<f64>, tol: f64| match (a, b) {
+        (Some(a), Some(b)) => (a - b).abs() <= tol,
+        (None, None) => true,
+        _ => false,
+    };
+    let same = close(gm, full_gm, MARGIN_DB_SAME)
+        && close(
+            at_input.phase_margin_deg,
+            full.phase_margin_deg,
+            MARGIN_DEG_SAME,
+        )
+        && (at_input.sensitivity_peak - full.sensitivity_peak).abs()
+            <= MS_SAME * full.sensitivity_peak;
+    text.push_str(&if same {
+        let why = if estimator.kalman.is_some() {
+            " (its Kalman gain is made for a disturbance that enters with the command, through Γ, which is the recipe for that recovery)"
+        } else {
+            ""
+        };
+        format!(
+            " With the state measured instead of estimated the same gains have the same margins ({figures}): the estimator recovers the full-state loop at the plant input{why}, so the shortfall is the state feedback's own."
+        )
+    } else {
+        format!(
+            " With the state measured instead of estimated the same gains would have {figures}: the difference is the estimator's dynamics in the loop."
+        )
+    });
+    Some(text)
+}
+
+/// Margins this close count as the same in [`margins_text`]: 0.1 dB, 0.5°, 1 % of Ms.
+const MARGIN_DB_SAME: f64 = 0.1;
+const MARGIN_DEG_SAME: f64 = 0.5;
+const MS_SAME: f64 = 0.01;
 
 /// The best Part I design on the rig (or predicted without a rig): its form and RMS.
 fn best_part_one(r: &RunResult) -> Option<(String, f64)> {
@@ -308,6 +412,7 @@ fn discussion(r: &RunResult, ss: &StateSpaceStage) -> String {
             format::number(best.predicted.metrics.rms_error_counts, 4),
             format::number(peak, 3)
         ));
+        text.push_str(&margins_text(r, best).unwrap_or_default());
     }
     if let Some(e) = ss.best().and_then(|i| ss.designs[i].ensemble.as_ref()) {
         let worst = e.rms_error_counts.iter().copied().fold(0.0, f64::max);

@@ -271,6 +271,12 @@ pub struct StateSpaceHeadline {
     pub rms_rig_counts: Option<f64>,
     /// Whether every closed-loop and estimator pole is inside the unit circle.
     pub closed_loop_stable: bool,
+    /// |GM| of the loop broken at the plant input, dB (`None`: no phase crossover).
+    pub gain_margin_db: Option<f64>,
+    /// PM of that loop, degrees (`None`: no gain crossover).
+    pub phase_margin_deg: Option<f64>,
+    /// Ms of that loop.
+    pub sensitivity_peak: Option<f64>,
 }
 
 /// The answer to a [`StateSpaceRequest`].
@@ -470,6 +476,13 @@ fn answer(
             rms_model_counts: o.predicted.metrics.rms_error_counts,
             rms_rig_counts: o.lab.as_ref().map(|l| l.metrics.rms_error_counts),
             closed_loop_stable: a.closed_loop_stable(),
+            gain_margin_db: o
+                .plant_input_loop
+                .as_ref()
+                .and_then(|l| l.gain_margin_db)
+                .map(f64::abs),
+            phase_margin_deg: o.plant_input_loop.as_ref().and_then(|l| l.phase_margin_deg),
+            sensitivity_peak: o.plant_input_loop.as_ref().map(|l| l.sensitivity_peak),
         },
         rig,
         panels,

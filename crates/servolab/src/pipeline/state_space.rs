@@ -55,6 +55,7 @@ use crate::statespace::design::{
     AntiWindup, Design, DesignSpec, EstimatorSpec, FeedbackSpec, Feedforward, design,
 };
 use crate::statespace::estimator::{EstimatorKind, EstimatorSource, GainForm};
+use crate::statespace::loop_gain::{PlantInputLoop, plant_input_loop};
 use crate::statespace::place::{PlacementMethod, PoleSpec};
 use crate::statespace::realize::{observer_canonical, position_velocity_mode};
 use crate::statespace::riccati::bryson_weights;
@@ -209,6 +210,9 @@ pub struct StateSpaceOutcome {
     pub estimator_poles: Vec<ComplexValue>,
     /// The Riccati residual of an LQR design.
     pub riccati_relative_residual: Option<f64>,
+    /// The loop broken at the plant input on the design model, with its margins and Ms
+    /// ([`crate::statespace::loop_gain`]); `None` when it cannot be formed.
+    pub plant_input_loop: Option<PlantInputLoop>,
     /// The run on the design model: the predicted figures.
     pub predicted: SimulationRun,
     /// The run on the design model from a wrong estimator start: x − x̂ per sample.
@@ -341,14 +345,17 @@ pub fn summary_row(
         .chain(&d.estimator_poles)
         .all(|z| z.re.hypot(z.im) < 1.0);
     let run = d.lab.as_ref().map_or(p, |l| &l.metrics);
+    let at_input = d.plant_input_loop.as_ref();
     let figures = SpecFigures {
         closed_loop_stable: Some(closed_loop_stable),
+        gain_margin_db: at_input.and_then(|l| l.gain_margin_db),
+        phase_margin_deg: at_input.and_then(|l| l.phase_margin_deg),
+        sensitivity_peak: at_input.map(|l| l.sensitivity_peak),
         chatter_v: Some(p.chatter_v),
         saturated_fraction: Some(run.saturated_fraction),
         peak_command_v: Some(p.peak_command_v),
         hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
         rms_and_reference_rms_counts: Some((run.rms_error_counts, reference_rms_counts(reference))),
-        ..SpecFigures::default()
     };
     super::SummaryRow {
         kind: super::DesignKind::StateSpace,
@@ -360,8 +367,8 @@ pub fn summary_row(
         lab_rms_error_counts: d.lab.as_ref().map(|l| l.metrics.rms_error_counts),
         predicted_peak_command_v: Some(p.peak_command_v),
         lab_peak_command_v: d.lab.as_ref().map(|l| l.metrics.peak_command_v),
-        gain_margin_db: None,
-        phase_margin_deg: None,
+        gain_margin_db: at_input.and_then(|l| l.gain_margin_db),
+        phase_margin_deg: at_input.and_then(|l| l.phase_margin_deg),
         closed_loop_stable,
         lab_hit_bumpers: d.lab.as_ref().map(|l| l.travel.exceeded),
         lab_hold_error_counts: d
@@ -371,7 +378,7 @@ pub fn summary_row(
         lab_saturated_fraction: d.lab.as_ref().map(|l| l.metrics.saturated_fraction),
         lab_ensemble: None,
         binding_constraint: None,
-        sensitivity_peak: None,
+        sensitivity_peak: at_input.map(|l| l.sensitivity_peak),
         hold_error_predicted_counts: None,
         missed_specs: missed_specs(&figures, limits),
         choice: "a Part II design: every one is exported".into(),
@@ -643,6 +650,7 @@ fn outcome(
         closed_loop_poles: d.closed_loop_poles.clone(),
         estimator_poles: estimator.map_or(Vec::new(), |e| e.poles.clone()),
         riccati_relative_residual: d.riccati_relative_residual,
+        plant_input_loop: plant_input_loop(&d).ok(),
         predicted,
         estimator_start_error,
         lab: None,

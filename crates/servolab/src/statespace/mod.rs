@@ -36,6 +36,7 @@ pub mod analysis;
 pub mod controller;
 pub mod design;
 pub mod estimator;
+pub mod loop_gain;
 pub mod mfile;
 pub mod place;
 pub mod realize;
