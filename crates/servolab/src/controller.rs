@@ -408,14 +408,20 @@ impl Controller {
         }
     }
 
+    /// F = [1, f₁, …] and C = [c₀, c₁, …] of the difference equation and their length, in
+    /// place (no allocation: the single run prepares itself from these).
+    pub(crate) fn lag_form(&self) -> ([f64; 3], [f64; 3], usize) {
+        let (values, n) = self.values();
+        lag_coefficients(self.kind(), &values[..n])
+    }
+
     /// D(z) at sample time `sample_time_s`: the coefficients of the difference equation read
     /// in descending powers of z (every form is biproper, so C and F have one length).
     ///
     /// # Errors
     /// An invalid sample time ([`Error::InvalidSampleTime`]) or non-finite parameters.
     pub fn transfer_function(&self, sample_time_s: f64) -> Result<TransferFunction<Discrete>> {
-        let (values, n) = self.values();
-        let (f, c, len) = lag_coefficients(self.kind(), &values[..n]);
+        let (f, c, len) = self.lag_form();
         TransferFunction::new(
             Polynomial::from_descending(&c[..len]),
             Polynomial::from_descending(&f[..len]),
@@ -433,8 +439,7 @@ impl Controller {
 
     /// The difference equation v(k) = Σ bᵢ e(k − i) − Σ aᵢ v(k − i).
     pub fn difference_equation(&self) -> DifferenceEquation {
-        let (values, n) = self.values();
-        let (f, c, len) = lag_coefficients(self.kind(), &values[..n]);
+        let (f, c, len) = self.lag_form();
         DifferenceEquation {
             b: c[..len].to_vec(),
             a: f[1..len].to_vec(),

@@ -1,6 +1,7 @@
 //! One closed-loop run with its signals ([`Simulation`], [`simulate_closed_loop`]).
 
 use serde::Serialize;
+use smallvec::SmallVec;
 
 use crate::brief;
 use crate::controller::{Controller, SampledController};
@@ -96,10 +97,10 @@ impl LoopSamples {
     /// Zeroed signals for `n` samples (times and reference left empty).
     pub(crate) fn zeroed(n: usize) -> Self {
         LoopSamples {
-            output_counts: vec![0.0; n],
-            error_counts: vec![0.0; n],
-            unclipped_command_v: vec![0.0; n],
-            command_v: vec![0.0; n],
+            output_counts: zeros(n),
+            error_counts: zeros(n),
+            unclipped_command_v: zeros(n),
+            command_v: zeros(n),
             ..LoopSamples::default()
         }
     }
@@ -115,6 +116,15 @@ impl LoopSamples {
     }
 }
 
+/// `n` zeros, allocated and then written: `vec![0.0; n]` asks the allocator for zeroed memory
+/// (`calloc`), which glibc serves without its per-thread cache of small blocks; for the
+/// kilobyte signals of a run that made the allocator about a fifth of the run's instructions.
+fn zeros(n: usize) -> Vec<f64> {
+    let mut v = Vec::with_capacity(n);
+    v.resize(n, 0.0);
+    v
+}
+
 /// A closed-loop run: how it ended, its figures and its samples.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClosedLoopRun {
@@ -126,17 +136,23 @@ pub struct ClosedLoopRun {
     pub samples: LoopSamples,
 }
 
-/// A plant and a controller of one of the six forms, prepared for repeated runs.
+/// Plant coefficients, in place up to the orders with a fixed-size kernel.
+type PlantCoefficients = SmallVec<[f64; 4]>;
+
+/// A plant and a controller of one of the six forms, prepared for repeated runs. Preparing one
+/// allocates nothing for plants up to order 4 (the coefficients are kept in place): the
+/// small allocations it made before were about a fifth of the time of a one-off run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
     /// Plant a₁ … aₙ (monic A without its 1).
-    plant_a: Vec<f64>,
+    plant_a: PlantCoefficients,
     /// Plant b₁ … bₙ.
-    plant_b: Vec<f64>,
-    /// Controller C = c₀ … cₚ.
-    controller_c: Vec<f64>,
-    /// Controller F = 1, f₁ … fₚ.
-    controller_f: Vec<f64>,
+    plant_b: PlantCoefficients,
+    /// Controller C = c₀ … cₚ (the first `controller_len` entries).
+    controller_c: [f64; 3],
+    /// Controller F = 1, f₁ … fₚ (the first `controller_len` entries).
+    controller_f: [f64; 3],
+    controller_len: usize,
     time_base: Discrete,
     options: LoopOptions,
 }
@@ -160,14 +176,13 @@ impl Simulation {
             });
         }
         let (plant_a, plant_b) = plant_coefficients(plant);
-        let de = controller.difference_equation();
-        let mut controller_f = vec![1.0];
-        controller_f.extend_from_slice(&de.a);
+        let (controller_f, controller_c, controller_len) = controller.lag_form();
         Ok(Simulation {
             plant_a,
             plant_b,
-            controller_c: de.b,
+            controller_c,
             controller_f,
+            controller_len,
             time_base: plant.time_base(),
             options: *options,
         })
@@ -234,7 +249,7 @@ impl Simulation {
         sink: &mut S,
     ) -> (Accumulators<f64>, Option<usize>) {
         let limit = self.options.command_limit_v;
-        let (c, f) = (&self.controller_c, &self.controller_f);
+        let (c, f) = self.controller_coefficients();
         macro_rules! fixed {
             ($np:literal, $nc:literal) => {{
                 let plant = FixedPlant::<$np>::from_slices(&self.plant_a, &self.plant_b);
@@ -259,13 +274,14 @@ impl Simulation {
         reference: &[f64],
         sink: &mut S,
     ) -> (Accumulators<f64>, Option<usize>) {
+        let (c, f) = self.controller_coefficients();
         let plant = DynamicPlant {
-            a: self.plant_a.clone(),
-            b: self.plant_b.clone(),
+            a: self.plant_a.to_vec(),
+            b: self.plant_b.to_vec(),
         };
         let form = DynamicForm {
-            c: self.controller_c.clone(),
-            f: self.controller_f.clone(),
+            c: c.to_vec(),
+            f: f.to_vec(),
         };
         let limit = self.options.command_limit_v;
         run_from_rest::<f64, _, _, M, S>(&plant, &form, reference, limit, sink)
@@ -274,6 +290,12 @@ impl Simulation {
     /// The plant's a₁ … aₙ and b₁ … bₙ.
     pub(crate) fn plant_coefficients(&self) -> (&[f64], &[f64]) {
         (&self.plant_a, &self.plant_b)
+    }
+
+    /// The controller's C = c₀ … cₚ and F = 1, f₁ … fₚ.
+    fn controller_coefficients(&self) -> (&[f64], &[f64]) {
+        let len = self.controller_len;
+        (&self.controller_c[..len], &self.controller_f[..len])
     }
 }
 
@@ -307,12 +329,14 @@ pub(crate) fn check_reference(reference: &[f64]) -> Result<()> {
     Error::check_finite("reference", reference)
 }
 
-/// The plant's a₁ … aₙ (monic denominator without its 1) and b₁ … bₙ, in the lag order.
-pub(crate) fn plant_coefficients(plant: &TransferFunction<Discrete>) -> (Vec<f64>, Vec<f64>) {
+/// The plant's a₁ … aₙ (monic denominator without its 1) and b₁ … bₙ, in the lag order:
+/// aᵢ and bᵢ are the coefficients of zⁿ⁻ⁱ.
+fn plant_coefficients(
+    plant: &TransferFunction<Discrete>,
+) -> (PlantCoefficients, PlantCoefficients) {
     let n = plant.order();
-    let a = plant.denominator().descending();
-    let b = plant.numerator().descending_padded(n + 1);
-    (a[1..].to_vec(), b[1..].to_vec())
+    let lag = |p: &crate::poly::Polynomial| (1..=n).map(|i| p.coefficient(n - i)).collect();
+    (lag(plant.denominator()), lag(plant.numerator()))
 }
 
 /// k·T for k = 0…n−1 (u32 → f64 converts in one instruction; u64 does not).
