@@ -1,14 +1,26 @@
-//! Benchmarks of the design stage (issue 6 targets in brackets):
-//! the batch evaluator on leads around ZOH(G1) over the 126-sample reference, with saturation
-//! and RMS (`rms_and_peak`) and with the tuner's figures (`search`, adds chatter), on one core
-//! [≥ 10⁷ candidates/s] and on all cores with rayon [≥ 1.8× one core], writing into one output
-//! vector reused from call to call as the tuner does (and once with a fresh vector per call).
-//! The `_cpu_time` runs time the one-core cases by the thread's CPU time (`common`), steadier
-//! than wall-clock time on a shared machine; `all_cores` uses rayon's global pool (one thread
-//! per core).
+//! Benchmarks of the design stage: the batch evaluator on leads around ZOH(G1) over the
+//! 126-sample reference, with saturation and RMS (`rms_and_peak`) and with the tuner's figures
+//! (`search`, adds chatter), writing into one output vector reused from call to call as the
+//! tuner does (and once with a fresh vector per call). Throughput is in candidates per second.
 //!
-//! Run with `cargo bench -p servolab --bench design`; `tools/bench_batch_vs_numpy.sh` runs the
-//! one-core case and the numpy baseline (`tools/numpy_batch_baseline.py`) back to back.
+//! The acceptance figures of issue 12 and the benchmarks that give them:
+//!
+//! | figure | benchmark |
+//! | --- | --- |
+//! | one core, ≥ 15 M candidates/s | `rms_and_peak_one_core` (wall), `rms_and_peak_one_core_cpu_time` (the thread's CPU time) |
+//! | two cores, ≥ 1.8× one core | `rms_and_peak_pool_2_threads` over `rms_and_peak_pool_1_threads`: `evaluate_into` on rayon pools of exactly two and exactly one thread |
+//!
+//! The `_cpu_time` runs time the one-core cases by the thread's CPU time (`common`), steadier
+//! than wall-clock time on a shared machine. The `_process_cpu_time` runs of the two pools time
+//! the CPU time of the whole process, the core-seconds a call costs: on an idle machine the
+//! two-thread pool's wall time is that over two if the work scales perfectly, so the pair shows
+//! what the split itself costs apart from the other work on the machine. `all_cores` uses
+//! rayon's global pool (one thread per core).
+//!
+//! Run with `cargo bench -p servolab --bench design -- rms_and_peak` (the acceptance pairs:
+//! `-- 'rms_and_peak_(one_core|pool_1_threads|pool_2_threads)$'`);
+//! `tools/bench_batch_vs_numpy.sh` runs the one-core case and the numpy baseline
+//! (`tools/numpy_batch_baseline.py`) back to back.
 
 mod common;
 
@@ -86,6 +98,36 @@ fn batch(c: &mut Criterion) {
                     .unwrap()
             })
         });
+    }
+    // The acceptance pair for the two-core speed-up: `evaluate_into` on rayon pools of exactly
+    // one and of exactly two threads (speed-up = the one-thread time over the two-thread time).
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut pool_out = Vec::new();
+        group.bench_function(format!("rms_and_peak_pool_{threads}_threads"), |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    batch
+                        .evaluate_into(black_box(&rows), Figures::RmsAndPeak, &mut pool_out)
+                        .unwrap()
+                })
+            })
+        });
+        group.bench_function(
+            format!("rms_and_peak_pool_{threads}_threads_process_cpu_time"),
+            |b| {
+                common::iter_process_cpu_time(b, || {
+                    pool.install(|| {
+                        batch
+                            .evaluate_into(black_box(&rows), Figures::RmsAndPeak, &mut pool_out)
+                            .unwrap()
+                    })
+                })
+            },
+        );
     }
     // A fresh output vector per call (`evaluate_serial`): the same work plus its page faults.
     group.bench_function("rms_and_peak_one_core_fresh_vector", |b| {
