@@ -23,14 +23,22 @@ It fits, in `docs/domain.md`'s sign convention over the rows k = first .. N-1, w
 with s = y (free, order n, n input terms) or s = dy (integrator imposed, n-1 denominator terms,
 n input terms); first = n (and at least 2 for the Coulomb term). It also refines the order-2
 imposed structures by output error with scipy.optimize.least_squares (Levenberg-Marquardt,
-tolerances 1e-15) from the lstsq estimate: the free-run simulation of the same equation from the
-measured first samples, the position the running sum of the simulated dy from y(first - 1). In
-that simulation the Coulomb column takes its signs from the simulated velocity (servolab's
-output error): sigma(k) = sgn(v + c sigma(k-1)/2) with v the simulated dy(k) without friction
-(the same dead band), w(k) = (sigma(k) + sigma(k-1))/2; the measured signs before `first`.
-That criterion jumps where a sign changes, so its optimum is a point of a piecewise-smooth
-surface: the fixture also records the sum of squared simulation errors ("sse") at scipy's
-optimum, which servolab's simulation must reproduce at those parameters.
+tolerances 1e-15) from the lstsq estimate, with the friction at the input, through B(z), in
+volts (servolab's output error): the free-run simulation of
+
+    s(k) = sum a_i s(k-i) + sum b_j (u(k-j) + f w(k-j))
+
+from the measured first samples, the position the running sum of the simulated dy from
+y(first - 1), started from f = c / (b_1 + ... + b_n). w(m) is the friction input held over the
+interval (m, m+1): 1 (offset), or sigma(m+1), the sign of the simulated velocity over that
+interval (Coulomb; the measured sign before the simulation starts). sigma(k) reaches s(k)
+through b_1, so it is solved for: with p = v + f (b_2 w(k-2) + ... + b_n w(k-n)), v the
+simulated dy(k) without friction, sigma(k) = +1 if p + f b_1 is above the dead band, -1 if
+p - f b_1 is below minus the dead band, 0 if neither (rest), and sgn(p + f b_1 sigma(k-1)) if
+both (a friction that pushes, f b_1 > 0). The Coulomb criterion jumps where a sign changes, so its
+optimum is a point of a piecewise-smooth surface: the fixture also records the sum of squared
+simulation errors ("sse") at scipy's optimum, which servolab's simulation must reproduce at
+those parameters.
 
 Run from the repository root:  python3 tools/oracles/friction_oracle.py
 Writes:                        crates/servolab/tests/fixtures/friction_oracle.json
@@ -116,23 +124,32 @@ def sign(dy):
     return 0.0 if abs(dy) <= DEAD_BAND else float(np.sign(dy))
 
 
-def oe_residuals(theta, u, y, n, first, w, term):
+def friction_input(y, term):
+    """w(m) for m = 0 .. N-1 from the measured output: 1, or sigma(m+1) (w(N-1) = 0)."""
+    if term == "offset":
+        return np.ones(len(y))
+    return np.array([sign(y[m + 1] - y[m]) for m in range(len(y) - 1)] + [0.0])
+
+
+def oe_residuals(theta, u, y, n, first, term):
     na = n - 1
-    a, b, c = theta[:na], theta[na:na + n], theta[-1]
+    a, b, f = theta[:na], theta[na:na + n], theta[-1]
     dy = np.diff(y, prepend=y[0])
     s = dy.copy()
-    # Measured signs before the simulation starts; the simulated velocity's from `first` on.
-    sigma = np.array([0.0] + [sign(d) for d in dy[1:]])
+    w = friction_input(y, term)
     out = []
     y_hat = y[first - 1]
     for k in range(first, len(y)):
         v = sum(a[i] * s[k - 1 - i] for i in range(na)) + sum(b[j] * u[k - 1 - j] for j in range(n))
         if term == "coulomb":
-            # sigma(k) from the simulated dy predicted with the previous interval's friction.
-            sigma[k] = sign(v + c * 0.5 * sigma[k - 1])
-            v += c * 0.5 * (sigma[k] + sigma[k - 1])
-        else:
-            v += c * w[k]
+            # sigma(k) = w(k-1): predicted with the previous interval's friction through b_1.
+            p = v + f * sum(b[j] * w[k - 1 - j] for j in range(1, n))
+            forward, backward = sign(p + f * b[0]) > 0, sign(p - f * b[0]) < 0
+            if forward and backward:
+                w[k - 1] = sign(p + f * b[0] * w[k - 2])
+            else:
+                w[k - 1] = 1.0 if forward else (-1.0 if backward else 0.0)
+        v += f * sum(b[j] * w[k - 1 - j] for j in range(n))
         s[k] = v
         y_hat += v
         out.append(y[k] - y_hat)
@@ -140,9 +157,9 @@ def oe_residuals(theta, u, y, n, first, w, term):
 
 
 def oe_imposed(u, y, n, term, start):
-    _, _, _, first, w = regression(u, y, "imposed", n, term)
+    _, _, _, first, _ = regression(u, y, "imposed", n, term)
     result = optimize.least_squares(
-        oe_residuals, start, args=(u, y, n, first, w, term), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15,
+        oe_residuals, start, args=(u, y, n, first, term), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15,
         max_nfev=20000
     )
     return result.x
@@ -159,11 +176,12 @@ def main():
                 fits.append({"data": name, "method": "arx", "variant": variant, "order": n, "friction": term,
                              "a": theta[:na].tolist(), "b": theta[na:na + n].tolist(), "c": float(theta[-1])})
         theta, na = lstsq(u, y, "imposed", 2, term)
-        x = oe_imposed(u, y, 2, term, theta)
-        _, _, _, first, w = regression(u, y, "imposed", 2, term)
-        sse = float(np.sum(oe_residuals(x, u, y, 2, first, w, term) ** 2))
+        start = np.append(theta[:-1], theta[-1] / np.sum(theta[na:na + 2]))
+        x = oe_imposed(u, y, 2, term, start)
+        _, _, _, first, _ = regression(u, y, "imposed", 2, term)
+        sse = float(np.sum(oe_residuals(x, u, y, 2, first, term) ** 2))
         fits.append({"data": name, "method": "oe", "variant": "imposed", "order": 2, "friction": term,
-                     "a": x[:1].tolist(), "b": x[1:3].tolist(), "c": float(x[-1]), "sse": sse})
+                     "a": x[:1].tolist(), "b": x[1:3].tolist(), "f": float(x[-1]), "sse": sse})
     fixture = {
         "source": "tools/oracles/friction_oracle.py",
         "sample_time_s": T,

@@ -82,10 +82,22 @@ fn main() {
                     (Some(kv), Some(tau)) => (kv / tau, 1.0 / tau),
                     _ => (f64::NAN, f64::NAN),
                 };
+                let fits: Vec<String> = model
+                    .validation
+                    .iter()
+                    .map(|v| {
+                        format!(
+                            "{} {:.1}",
+                            v.experiment,
+                            v.velocity_fit_pct.unwrap_or(f64::NAN)
+                        )
+                    })
+                    .collect();
                 println!(
-                    "   {:8} score {:>8.2} sensible {:5} K {:+7.2} % p {:+8.2} % {}",
+                    "   {:8} score {:>8.2} [{}] sensible {:5} K {:+7.2} % p {:+8.2} % {}",
                     row.label,
                     model.score_pct.unwrap_or(f64::NAN),
+                    fits.join(", "),
                     model.physical.sensible,
                     100.0 * (k / k_true - 1.0),
                     100.0 * (p / p_true - 1.0),

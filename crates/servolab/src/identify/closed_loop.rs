@@ -28,8 +28,9 @@
 //! This parameterization of the closed loop by G's parameters (Ljung 1999, §13.5: "indirect
 //! identification" with the controller known) gives G with the structure's order, where
 //! dividing an identified closed loop T(z) by the controller would raise the order. The
-//! friction term is that of open-loop output error (an offset, or a Coulomb term with the sign
-//! of the simulated velocity).
+//! friction term is that of open-loop output error: at the plant's input, through B(z), in
+//! volts (an offset, or a Coulomb term with the sign of the simulated velocity;
+//! [`mod@crate::identify::input_friction`]).
 //!
 //! ```
 //! use servolab::controller::Controller;
@@ -44,11 +45,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, DifferenceEquation};
 use crate::error::{Error, Result};
+use crate::identify::input_friction::FrictionInput;
 use crate::identify::model::{FittedModel, regressed_signal};
 use crate::identify::oe::{OeOptions, SimulationError, minimize_simulation_error};
-use crate::identify::structure::{
-    FrictionTerm, ModelStructure, Segment, Variant, measured_signs, simulated_coulomb,
-};
+use crate::identify::structure::{ModelStructure, Segment, Variant};
 
 /// How the data were taken, and so how output error treats them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -208,8 +208,8 @@ struct LoopSegment<'a> {
     test: Vec<f64>,
     /// The controller output v on the measured y (for the first samples).
     measured_v: Vec<f64>,
-    /// The friction column, if any.
-    friction: Option<Vec<f64>>,
+    /// The friction input column, if any.
+    friction: Option<FrictionInput>,
 }
 
 /// The closed-loop simulation-error problem.
@@ -239,7 +239,7 @@ impl<'a> LoopProblem<'a> {
                 signal: regressed_signal(segment.output_counts, structure.variant),
                 test,
                 measured_v: run_controller(&controller, &error),
-                friction: structure.friction.regressor(segment.output_counts),
+                friction: FrictionInput::new(structure.friction, segment.output_counts),
             });
         }
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();
@@ -315,8 +315,9 @@ impl LoopProblem<'_> {
             dv: vec![0.0; n * d],
             du: vec![0.0; n * d],
         };
-        let coulomb = s.friction == FrictionTerm::Coulomb;
-        let mut signs = measured_signs(y_data);
+        let f = c.first().copied().unwrap_or(0.0);
+        let mut friction = seg.friction.clone();
+        let mut phi = vec![0.0; d];
         for k in first..n {
             let mut x = 0.0;
             for (i, ai) in a.iter().enumerate() {
@@ -325,19 +326,17 @@ impl LoopProblem<'_> {
             for (j, bj) in b.iter().enumerate() {
                 x += bj * st.u[k - nk - j];
             }
-            let w = match c.first() {
-                Some(&c) if coulomb => {
-                    let previous = st.s[k - 1];
-                    let velocity = |x: f64| if integrate { x } else { x - previous };
-                    let (sign, w) = simulated_coulomb(c, x, signs[k - 1], velocity);
-                    signs[k] = sign;
-                    w
-                }
-                _ => seg.friction.as_ref().map_or(0.0, |w| w[k]),
-            };
-            x += c.first().map_or(0.0, |c| c * w);
+            let previous = st.s[k - 1];
+            let velocity = |x: f64| if integrate { x } else { x - previous };
+            let phi_f = friction
+                .as_mut()
+                .map_or(0.0, |w| w.filtered(k, nk, b, f, x, velocity));
+            x += f * phi_f;
             if !x.is_finite() || x.abs() > 1e15 {
                 return None;
+            }
+            if let Some(w) = friction.as_mut() {
+                w.settle(k, nk, velocity(x));
             }
             st.s[k] = x;
             st.y[k] = if integrate { st.y[k - 1] + x } else { x };
@@ -346,38 +345,42 @@ impl LoopProblem<'_> {
             let command = st.v[k] + seg.test[k];
             st.u[k] = command.clamp(-self.limit_v, self.limit_v);
             if jacobian {
-                self.sensitivities(&mut st, k, (a, b), w, first, integrate, command);
+                // The regressors: past ŝ, the input with its friction (ũ = û + f·w), and φ_f.
+                for (p, value) in phi.iter_mut().enumerate() {
+                    *value = if p < na {
+                        st.s[k - 1 - p]
+                    } else if p < na + nb {
+                        let m = k - nk - (p - na);
+                        st.u[m] + f * friction.as_ref().map_or(0.0, |w| w.at(m))
+                    } else {
+                        phi_f
+                    };
+                }
+                self.sensitivities(&mut st, k, (a, b), &phi, first, integrate, command);
             }
         }
         Some(st)
     }
 
-    /// The sensitivities at sample k (module doc, step 3).
+    /// The sensitivities at sample k (module doc, step 3), from the regressors `phi`.
     #[allow(clippy::too_many_arguments)]
     fn sensitivities(
         &self,
         st: &mut LoopState,
         k: usize,
         (a, b): (&[f64], &[f64]),
-        w: f64,
+        phi: &[f64],
         first: usize,
         integrate: bool,
         command: f64,
     ) {
-        let s = &self.structure;
-        let (na, nb, nk) = (s.fitted_denominator_terms(), s.input_terms, s.input_delay);
-        let d = na + nb + s.friction.parameters();
+        let nk = self.structure.input_delay;
+        let d = phi.len();
         let clipped = command.abs() > self.limit_v;
         // The sample k − lag when it is simulated (before `first` the data set it: no sensitivity).
         let live = |lag: usize| k.checked_sub(lag).filter(|j| *j >= first);
-        for p in 0..d {
-            let mut g = if p < na {
-                st.s[k - 1 - p]
-            } else if p < na + nb {
-                st.u[k - nk - (p - na)]
-            } else {
-                w
-            };
+        for (p, &regressor) in phi.iter().enumerate() {
+            let mut g = regressor;
             for (i, ai) in a.iter().enumerate() {
                 if let Some(j) = live(1 + i) {
                     g += ai * st.ds[j * d + p];
@@ -416,7 +419,7 @@ mod tests {
     use super::*;
     use crate::identify::arx::fit_arx;
     use crate::identify::oe::tests::assert_jacobian_matches;
-    use crate::identify::structure::ImposedInputTerms;
+    use crate::identify::structure::{FrictionTerm, ImposedInputTerms};
 
     const PD: Controller = Controller::Pd { b: -0.9, k: 0.02 };
 
@@ -440,7 +443,7 @@ mod tests {
             signal: vec![0.0; r.len()],
             test: r.to_vec(),
             measured_v: vec![0.0; r.len()],
-            friction: structure.friction.regressor(&seg_y),
+            friction: FrictionInput::new(structure.friction, &seg_y),
         };
         let problem = LoopProblem {
             segments: Vec::new(),
@@ -489,7 +492,7 @@ mod tests {
             (imposed, vec![0.98, 5.0, 5.0]),
             (
                 imposed.with_friction(FrictionTerm::Coulomb),
-                vec![0.98, 5.0, 5.0, -0.8],
+                vec![0.98, 5.0, 5.0, -0.15],
             ),
             (ModelStructure::free(2), vec![1.98, -0.98, 5.0, 5.0]),
         ] {

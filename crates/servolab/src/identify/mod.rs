@@ -60,8 +60,10 @@
 
 pub mod arx;
 pub mod closed_loop;
+pub mod cross;
 pub mod explain;
 pub mod friction;
+pub mod input_friction;
 pub mod model;
 pub mod oe;
 pub mod reading;
@@ -72,9 +74,10 @@ pub mod validate;
 
 pub use arx::fit_arx;
 pub use closed_loop::Feedback;
+pub use cross::{CrossFit, CrossResult};
 pub use explain::explain;
 pub use friction::{FrictionChoice, FrictionFinding, MotionSummary};
-pub use model::{Criteria, FittedModel, FrictionEstimate, OeStop, Refinement};
+pub use model::{Criteria, FittedModel, FrictionEntry, FrictionEstimate, OeStop, Refinement};
 pub use oe::{OeOptions, refine_output_error};
 pub use reading::{ContinuousReading, Mode, read_continuous};
 pub use select::{
@@ -291,30 +294,6 @@ pub enum ValidationBasis {
     EstimationDataOnly,
 }
 
-/// A fit of the recommended structure on one experiment, validated on the others.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CrossFit {
-    /// The experiment it was fitted on.
-    pub estimation_experiment: String,
-    /// Its label.
-    pub label: String,
-    /// Against each other experiment.
-    pub results: Vec<CrossResult>,
-    /// Why the fit failed, if it did.
-    pub failure: Option<String>,
-}
-
-/// One validation of a [`CrossFit`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CrossResult {
-    /// The validation experiment.
-    pub experiment: String,
-    /// Simulation (position) fit, %.
-    pub simulation_fit_pct: Option<f64>,
-    /// Velocity fit, %.
-    pub velocity_fit_pct: Option<f64>,
-}
-
 /// The measured signals of one experiment, for plots.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeasuredTraces {
@@ -472,7 +451,9 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         .find(|m| m.label == recommendation.label)
         .expect("recommend picks a candidate");
     let cross_validation = match options.cross_validation {
-        CrossValidation::RecommendedStructure => cross_fits(set, &chosen.fit, options, settings),
+        CrossValidation::RecommendedStructure => {
+            cross::cross_fits(set, &chosen.fit, options, settings)
+        }
         CrossValidation::Off => Vec::new(),
     };
     let friction = FrictionFinding::new(term, friction_reason, motion, &chosen.fit, &segments);
@@ -748,65 +729,4 @@ pub(crate) fn mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
     let v: Option<Vec<f64>> = values.collect();
     let v = v?;
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
-/// Fits `chosen`'s structure and method on each experiment with a varying input and validates
-/// on every other experiment.
-fn cross_fits(
-    set: &ExperimentSet,
-    chosen: &FittedModel,
-    options: &IdentifyOptions,
-    settings: ValidationSettings,
-) -> Vec<CrossFit> {
-    let t = set.sample_time_s();
-    let settings = ValidationSettings {
-        keep_traces: false,
-        ..settings
-    };
-    let label = chosen.label();
-    set.experiments()
-        .iter()
-        .filter(|e| validate::detect_step(e.input_v()).is_none())
-        .map(|e| {
-            let estimation_experiment = e.name().to_string();
-            let fit = Segment::of(e, None).and_then(|seg| {
-                let arx = fit_arx(&[seg], &chosen.structure, t)?;
-                match chosen.method {
-                    Method::Arx => Ok(arx),
-                    Method::OutputError => {
-                        closed_loop::refine(&[seg], &arx, &options.feedback, t, &options.oe)
-                    }
-                }
-            });
-            let results = fit.and_then(|fit| {
-                set.experiments()
-                    .iter()
-                    .filter(|other| other.name() != e.name())
-                    .filter_map(|other| Segment::of(other, None).ok())
-                    .map(|seg| {
-                        let v = validate(&fit, &seg, Role::Validation, settings)?;
-                        Ok(CrossResult {
-                            experiment: v.experiment,
-                            simulation_fit_pct: v.simulation_fit_pct,
-                            velocity_fit_pct: v.velocity_fit_pct,
-                        })
-                    })
-                    .collect::<Result<Vec<_>>>()
-            });
-            match results {
-                Ok(results) => CrossFit {
-                    estimation_experiment,
-                    label: label.clone(),
-                    results,
-                    failure: None,
-                },
-                Err(err) => CrossFit {
-                    estimation_experiment,
-                    label: label.clone(),
-                    results: Vec::new(),
-                    failure: Some(err.to_string()),
-                },
-            }
-        })
-        .collect()
 }

@@ -95,7 +95,7 @@ pub struct FittedModel {
     pub b_std_dev: Vec<f64>,
     /// The friction term's estimate (`None` for a structure without one).
     pub friction: Option<FrictionEstimate>,
-    /// Parameter covariance, `[a, b, c]` order (c: the friction coefficient), row by row.
+    /// Parameter covariance, [`FittedModel::parameters`]' order, row by row.
     pub covariance: Vec<Vec<f64>>,
     /// Estimation figures.
     pub criteria: Criteria,
@@ -111,19 +111,36 @@ impl FittedModel {
         self.structure.label(self.method)
     }
 
-    /// The parameter vector `[a, b, c]` (c only with a friction term).
+    /// The parameter vector `[a, b, c]` as estimated (c only with a friction term: the
+    /// equation's c for ARX, the input friction f in volts for output error, [`FrictionEntry`]).
     pub fn parameters(&self) -> Vec<f64> {
         self.a
             .iter()
             .chain(&self.b)
             .copied()
-            .chain(self.friction.as_ref().map(|f| f.coefficient))
+            .chain(self.friction.as_ref().map(FrictionEstimate::parameter))
+            .collect()
+    }
+
+    /// The parameters `[a, b, f]` with the friction at the input (f in volts, the form output
+    /// error estimates; an ARX fit's f is c / B(1)): output error's start.
+    pub fn input_side_parameters(&self) -> Vec<f64> {
+        self.a
+            .iter()
+            .chain(&self.b)
+            .copied()
+            .chain(self.friction.as_ref().map(|f| f.equivalent_input_v))
             .collect()
     }
 
     /// The friction coefficient c of the equation (0 without a friction term).
     pub fn friction_coefficient(&self) -> f64 {
         self.friction.as_ref().map_or(0.0, |f| f.coefficient)
+    }
+
+    /// The input friction f, volts (0 without a friction term).
+    pub fn friction_input_v(&self) -> f64 {
+        self.friction.as_ref().map_or(0.0, |f| f.equivalent_input_v)
     }
 
     /// Builds the model from parameters `[a, b, c]` and their covariance.
@@ -143,7 +160,7 @@ impl FittedModel {
             .map(|i| covariance[(i, i)].max(0.0).sqrt())
             .collect();
         let friction = (structure.friction != FrictionTerm::None)
-            .then(|| FrictionEstimate::new(structure.friction, na, nb, theta, covariance));
+            .then(|| FrictionEstimate::new(structure.friction, method, na, nb, theta, covariance));
         Ok(FittedModel {
             method,
             structure,
@@ -163,21 +180,48 @@ impl FittedModel {
     }
 }
 
+/// Where a fitted friction term enters the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionEntry {
+    /// Beside B(q)u in the equation, c·w(k) (ARX: one more least-squares column). Its input
+    /// equivalent c / B(1) is exact for an offset and the DC reading of a Coulomb term.
+    Equation,
+    /// At the input, G(q)(u + f·w), f in volts (output error; [`mod@crate::identify::input_friction`]).
+    Input,
+}
+
+impl FrictionEntry {
+    /// How `method` estimates the term: ARX in the equation, output error at the input.
+    pub fn of(method: Method) -> Self {
+        match method {
+            Method::Arx => FrictionEntry::Equation,
+            Method::OutputError => FrictionEntry::Input,
+        }
+    }
+}
+
 /// A friction term's estimate, in the equation's units and in volts of equivalent input.
 ///
-/// The equation's constant (or Coulomb column) c passes to the output like an input through
-/// B(1) = Σ bⱼ at DC, so the equivalent input is c / B(1) volts. Its standard deviation is the
-/// delta method's, from the joint covariance of c and b (∂/∂c = 1/B(1), ∂/∂bⱼ = −c/B(1)²).
+/// [`FrictionEntry::Equation`] (ARX): the equation's constant (or Coulomb column) c passes to
+/// the output like an input through B(1) = Σ bⱼ at DC, so the equivalent input is c / B(1) volts,
+/// its standard deviation the delta method's from the joint covariance of c and b (∂/∂c =
+/// 1/B(1), ∂/∂bⱼ = −c/B(1)²). [`FrictionEntry::Input`] (output error): the parameter is f itself,
+/// in volts, and c = B(1)·f is its equation equivalent at DC (∂/∂f = B(1), ∂/∂bⱼ = f).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FrictionEstimate {
     /// Which term.
     pub term: FrictionTerm,
-    /// c: counts per sample (free: the y equation; imposed: the Δy equation).
+    /// Where it enters the model.
+    pub entry: FrictionEntry,
+    /// c: counts per sample (free: the y equation; imposed: the Δy equation); B(1)·f for
+    /// [`FrictionEntry::Input`].
     pub coefficient: f64,
     /// Standard deviation of c.
     pub coefficient_std_dev: f64,
-    /// c / B(1), volts: the input offset (Offset; negative for forward rotation against
-    /// friction) or minus the Coulomb level (Coulomb).
+    /// The input equivalent, volts: f, or c / B(1) for [`FrictionEntry::Equation`]. The input
+    /// offset (Offset; negative for forward rotation against friction) or minus the Coulomb
+    /// level (Coulomb).
     pub equivalent_input_v: f64,
     /// Its standard deviation, volts.
     pub equivalent_input_std_dev_v: f64,
@@ -186,29 +230,51 @@ pub struct FrictionEstimate {
 impl FrictionEstimate {
     fn new(
         term: FrictionTerm,
+        method: Method,
         na: usize,
         nb: usize,
         theta: &[f64],
         covariance: &DMatrix<f64>,
     ) -> Self {
         let ic = na + nb;
-        let c = theta[ic];
+        let x = theta[ic];
         let b1: f64 = theta[na..ic].iter().sum();
-        // Gradient of c / B(1) over the indices na … na + nb.
-        let mut g = vec![-c / (b1 * b1); nb + 1];
-        g[nb] = 1.0 / b1;
+        let entry = FrictionEntry::of(method);
+        // The derived figure (f from c, or c from f) and its gradient over na … na + nb.
+        let (derived, mut g) = match entry {
+            FrictionEntry::Equation => (x / b1, vec![-x / (b1 * b1); nb + 1]),
+            FrictionEntry::Input => (b1 * x, vec![x; nb + 1]),
+        };
+        g[nb] = match entry {
+            FrictionEntry::Equation => 1.0 / b1,
+            FrictionEntry::Input => b1,
+        };
         let mut var = 0.0;
         for (i, gi) in g.iter().enumerate() {
             for (j, gj) in g.iter().enumerate() {
                 var += gi * gj * covariance[(na + i, na + j)];
             }
         }
+        let (own_sd, derived_sd) = (covariance[(ic, ic)].max(0.0).sqrt(), var.max(0.0).sqrt());
+        let ((c, c_sd), (f, f_sd)) = match entry {
+            FrictionEntry::Equation => ((x, own_sd), (derived, derived_sd)),
+            FrictionEntry::Input => ((derived, derived_sd), (x, own_sd)),
+        };
         FrictionEstimate {
             term,
+            entry,
             coefficient: c,
-            coefficient_std_dev: covariance[(ic, ic)].max(0.0).sqrt(),
-            equivalent_input_v: c / b1,
-            equivalent_input_std_dev_v: var.max(0.0).sqrt(),
+            coefficient_std_dev: c_sd,
+            equivalent_input_v: f,
+            equivalent_input_std_dev_v: f_sd,
+        }
+    }
+
+    /// The estimated parameter: c ([`FrictionEntry::Equation`]) or f ([`FrictionEntry::Input`]).
+    pub fn parameter(&self) -> f64 {
+        match self.entry {
+            FrictionEntry::Equation => self.coefficient,
+            FrictionEntry::Input => self.equivalent_input_v,
         }
     }
 

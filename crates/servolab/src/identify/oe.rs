@@ -11,9 +11,10 @@
 //! initial state from measurements), then runs the model's own recursion. For the imposed
 //! variant the recursion runs on Δy and ŷ is its running sum from the last measured sample.
 //!
-//! A friction term enters the recursion as c·w(k); a Coulomb term's w(k) takes its sign from the
-//! simulated velocity ([`crate::identify::structure`]'s module doc), so the Jacobian treats the
-//! signs as constant (they change only where the velocity crosses the dead band).
+//! A friction term enters at the input, through B(z): the recursion runs on u + f·w with f in
+//! volts, a Coulomb term's w taking its sign from the simulated velocity
+//! ([`mod@crate::identify::input_friction`]), so the Jacobian treats the signs as constant (they
+//! change only where the velocity crosses the dead band). The ARX start's f is c / B(1).
 //!
 //! The Jacobian is exact: the sensitivity recursion ∂ŷ(k)/∂θ = φ(k) + Σ aᵢ ∂ŷ(k−i)/∂θ, with φ
 //! the simulated regressors (Ljung 1999, §10.2). Each step solves the damped problem
@@ -33,10 +34,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::identify::input_friction::FrictionInput;
 use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement, regressed_signal};
-use crate::identify::structure::{
-    FrictionTerm, Method, ModelStructure, Segment, Variant, measured_signs, simulated_coulomb,
-};
+use crate::identify::structure::{Method, ModelStructure, Segment, Variant};
 
 /// Levenberg–Marquardt settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -93,7 +93,7 @@ pub(crate) fn minimize_simulation_error(
     sample_time_s: f64,
     options: &OeOptions,
 ) -> Result<FittedModel> {
-    let mut theta = start.parameters();
+    let mut theta = start.input_side_parameters();
     let Some((mut r, mut j)) = problem.evaluate(&theta, true) else {
         return Err(Error::Numerical {
             operation: "output-error refinement".into(),
@@ -230,9 +230,9 @@ struct Problem<'a> {
     segments: &'a [Segment<'a>],
     structure: ModelStructure,
     signals: Vec<Vec<f64>>,
-    /// The friction column w(k) of each segment (from the measured output), if any; the
+    /// The friction input column w of each segment (from the measured output), if any; the
     /// Coulomb column is recomputed from the simulated velocity as it runs.
-    friction: Vec<Option<Vec<f64>>>,
+    friction: Vec<Option<FrictionInput>>,
     rows: usize,
 }
 
@@ -254,7 +254,7 @@ impl<'a> Problem<'a> {
             .collect();
         let friction = segments
             .iter()
-            .map(|s| structure.friction.regressor(s.output_counts))
+            .map(|s| FrictionInput::new(structure.friction, s.output_counts))
             .collect();
         let first = structure.first_row();
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();
@@ -279,21 +279,21 @@ impl<'a> Problem<'a> {
         let d = theta.len();
         let first = self.structure.first_row();
         let integrate = self.structure.variant == Variant::IntegratorImposed;
-        let coulomb = self.structure.friction == FrictionTerm::Coulomb;
         let (a, rest) = theta.split_at(na);
         let (b, c) = rest.split_at(nb);
+        let f = c.first().copied().unwrap_or(0.0);
         let mut r = DVector::zeros(self.rows);
         let mut jm = jacobian.then(|| DMatrix::zeros(self.rows, d));
         let mut row = 0;
-        for ((seg, signal), w) in self.segments.iter().zip(&self.signals).zip(&self.friction) {
-            let w_at = |k: usize| w.as_ref().map_or(0.0, |w| w[k]);
+        for ((seg, signal), friction) in self.segments.iter().zip(&self.signals).zip(&self.friction)
+        {
+            let mut friction = friction.clone();
             let n = seg.len();
             let mut s_hat = signal.clone();
             // Sensitivities of ŝ (row-major n × d) and their running sums for ŷ.
             let mut sens = vec![0.0; if jacobian { n * d } else { 0 }];
             let mut sum = vec![0.0; if jacobian { d } else { 0 }];
             let mut y_hat = seg.output_counts.get(first - 1).copied().unwrap_or(0.0);
-            let mut signs = measured_signs(seg.output_counts);
             for k in first..n {
                 let mut v = 0.0;
                 for i in 0..na {
@@ -302,29 +302,29 @@ impl<'a> Problem<'a> {
                 for (jb, bj) in b.iter().enumerate() {
                     v += bj * seg.input_v[k - nk - jb];
                 }
-                let w_k = match c.first() {
-                    Some(&c) if coulomb => {
-                        let previous = s_hat[k - 1];
-                        let velocity = |x: f64| if integrate { x } else { x - previous };
-                        let (sign, w_k) = simulated_coulomb(c, v, signs[k - 1], velocity);
-                        signs[k] = sign;
-                        w_k
-                    }
-                    _ => w_at(k),
-                };
-                v += c.first().map_or(0.0, |c| c * w_k);
+                let previous = s_hat[k - 1];
+                let velocity = |x: f64| if integrate { x } else { x - previous };
+                let phi_f = friction
+                    .as_mut()
+                    .map_or(0.0, |w| w.filtered(k, nk, b, f, v, velocity));
+                v += f * phi_f;
                 if !v.is_finite() || v.abs() > 1e15 {
                     return None;
                 }
+                if let Some(w) = friction.as_mut() {
+                    w.settle(k, nk, velocity(v));
+                }
                 s_hat[k] = v;
                 if jacobian {
+                    let w = friction.as_ref();
                     let regressor = |p: usize| {
                         if p < na {
                             s_hat[k - 1 - p]
                         } else if p < na + nb {
-                            seg.input_v[k - nk - (p - na)]
+                            let m = k - nk - (p - na);
+                            seg.input_v[m] + f * w.map_or(0.0, |w| w.at(m))
                         } else {
-                            w_k
+                            phi_f
                         }
                     };
                     sensitivity_row(&mut sens, k, d, first, a, regressor);
@@ -386,7 +386,7 @@ fn sensitivity_row(
 pub(crate) mod tests {
     use super::*;
     use crate::identify::arx::fit_arx;
-    use crate::identify::structure::ImposedInputTerms;
+    use crate::identify::structure::{FrictionTerm, ImposedInputTerms};
 
     /// The exact Jacobian agrees with central finite differences of the residuals.
     #[test]

@@ -25,13 +25,13 @@
 //!   like u(k−1) and u(k−2) do; the mean of the two signs is its one-parameter form. The friction level is
 //!   Fc = −c / B(1) volts of equivalent input (torque −Fc·sgn(ω) at the input).
 //!
-//! The column above is what least squares (ARX) regresses on. Output error simulates instead,
-//! and its Coulomb column takes σ from the **simulated** velocity (σ(j) = sgn(Δŷ(j)), the same
-//! dead band; the measured σ only before the simulation starts): the friction acts on the
-//! motor's velocity, while the measured angle rings with the beam mode, so near a reversal the
-//! measured Δy changes sign with the ringing, not with the motor. σ(k) is predicted from the
-//! recursion's other terms and the previous interval's friction. Measured on the default rig
-//! (seed 0, zero-mean experiment): with the measured σ the recommended model read K 1.06 % low
+//! The column above is what least squares (ARX) regresses on. Output error instead puts the
+//! friction at the input, through B(z), in volts ([`mod@crate::identify::input_friction`]), and
+//! its Coulomb sign comes from the **simulated** velocity (the same dead band; the measured σ
+//! only before the simulation starts): the friction acts on the motor's velocity, while the
+//! measured angle rings with the beam mode, so near a reversal the measured Δy changes sign with
+//! the ringing, not with the motor. Measured on the default rig (seed 0, zero-mean experiment,
+//! the term still in the equation): with the measured σ the recommended model read K 1.06 % low
 //! (0.15 % with the mode switched off, +0.01 % with the dry friction off); with the simulated
 //! σ, 0.16 % high. Smoothing the measured Δy over three intervals, or a wider dead band (2, 3,
 //! 5 counts), made it worse.
@@ -141,33 +141,6 @@ pub(crate) fn velocity_sign(dy: f64) -> f64 {
     } else {
         dy.signum()
     }
-}
-
-/// σ(j) of the measured output for j ≥ 1 (σ(0) = 0): where a simulation starts from data.
-pub(crate) fn measured_signs(output: &[f64]) -> Vec<f64> {
-    (0..output.len())
-        .map(|j| {
-            if j == 0 {
-                0.0
-            } else {
-                velocity_sign(output[j] - output[j - 1])
-            }
-        })
-        .collect()
-}
-
-/// The Coulomb column of a *simulation* at sample k (output error, module doc): σ(k) is the
-/// sign of the simulated velocity over (k−1, k), predicted from the recursion's other terms
-/// `partial` and the previous interval's friction c·½σ(k−1); `velocity` turns that value of
-/// the simulated signal into Δŷ(k). Returns (σ(k), w(k) = ½(σ(k) + σ(k−1))).
-pub(crate) fn simulated_coulomb(
-    c: f64,
-    partial: f64,
-    previous_sign: f64,
-    velocity: impl Fn(f64) -> f64,
-) -> (f64, f64) {
-    let sign = velocity_sign(velocity(partial + 0.5 * c * previous_sign));
-    (sign, 0.5 * (sign + previous_sign))
 }
 
 /// How a model's parameters were estimated.

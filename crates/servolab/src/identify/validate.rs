@@ -19,13 +19,14 @@
 //! - **the step comparison**, for an experiment whose input is a step (constant but non-zero, or
 //!   one jump): the simulated response against the measured one, and the final velocities (the
 //!   mean over the last tenth of the record) — the DC velocity gain seen by a 1.5 V step;
-//! - **friction terms**: a model with a friction term ([`crate::identify::FrictionTerm`]) adds
-//!   c·w(k) to every recursion (position, prediction and velocity), with w(k) from the
-//!   experiment's measured output (1, or the sign of its measured velocity), so the term is
-//!   validated with the dynamics; an output-error model's Coulomb term takes its sign from the
-//!   simulated velocity instead, as it was fitted ([`simulate_coulomb`]). For the velocity model the same c applies: exactly when the
-//!   integrator is imposed (c is the Δy equation's constant), to within the integrator's
-//!   distance from 1 for a free model;
+//! - **friction terms**: a model with a friction term ([`crate::identify::FrictionTerm`]) runs
+//!   it in every recursion (position, prediction and velocity) as it was fitted, so the term is
+//!   validated with the dynamics. An ARX model adds c·w(k), with w(k) from the experiment's
+//!   measured output (1, or the sign of its measured velocity); for the velocity model the same
+//!   c applies, exactly when the integrator is imposed (c is the Δy equation's constant), to
+//!   within the integrator's distance from 1 for a free model. An output-error model runs its
+//!   input on u + f·w through the same B ([`simulate_input_friction`]), a Coulomb sign from the
+//!   simulated velocity;
 //! - **fit %** = 100 (1 − ‖y − ŷ‖ / ‖y − mean(y)‖), MATLAB's NRMSE fit, over the samples the
 //!   model runs freely (k ≥ n). 100 is perfect; it is unbounded below (a drifting simulation can
 //!   score −1000 %). `None` when the measured signal is constant;
@@ -43,10 +44,9 @@ use serde::Serialize;
 use super::{MeasuredTraces, Traces};
 
 use crate::error::Result;
+use crate::identify::input_friction::FrictionInput;
 use crate::identify::model::FittedModel;
-use crate::identify::structure::{
-    FrictionTerm, Method, Segment, measured_signs, simulated_coulomb,
-};
+use crate::identify::structure::{FrictionTerm, Method, Segment};
 use crate::lti::{Discrete, TransferFunction, synthetic_division};
 
 /// The two-sided 99 % quantile of the standard normal distribution.
@@ -227,7 +227,7 @@ pub fn predict_one_step(
     out
 }
 
-/// What the simulated signal of [`simulate_coulomb`] is.
+/// What the simulated signal of [`simulate_input_friction`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Simulated {
     /// The position: the velocity is its difference.
@@ -236,19 +236,22 @@ pub enum Simulated {
     Velocity,
 }
 
-/// Free-run simulation of `form` with a Coulomb term c·w(k) whose sign comes from the simulated
-/// velocity (as output error fits it, [`crate::identify::structure`]'s module doc), initialized
-/// like [`simulate`]; `measured` is the measured output (counts) the first signs come from.
-pub fn simulate_coulomb(
+/// Free-run simulation of `form` on the input with its friction, u + f·w, initialized like
+/// [`simulate`]: the form output error fits ([`mod@crate::identify::input_friction`]; f in
+/// volts, a Coulomb term's sign from the simulated velocity). `measured` is the measured output
+/// (counts) the first signs come from.
+pub fn simulate_input_friction(
     form: &LagForm,
     s: &[f64],
     u: &[f64],
-    (c, measured): (f64, &[f64]),
+    (term, f, measured): (FrictionTerm, f64, &[f64]),
     start: usize,
     simulated: Simulated,
 ) -> Vec<f64> {
+    let Some(mut friction) = FrictionInput::new(term, measured) else {
+        return simulate(form, s, u, &[], start);
+    };
     let mut out = s.to_vec();
-    let mut signs = measured_signs(measured);
     for k in start..s.len() {
         let partial = step(form, &out, u, &[], k);
         let previous = if k > 0 { out[k - 1] } else { 0.0 };
@@ -256,10 +259,10 @@ pub fn simulate_coulomb(
             Simulated::Position => x - previous,
             Simulated::Velocity => x,
         };
-        let previous_sign = if k > 0 { signs[k - 1] } else { 0.0 };
-        let (sign, w) = simulated_coulomb(c, partial, previous_sign, velocity);
-        signs[k] = sign;
-        out[k] = partial + c * w;
+        // The lag form's b carries the delay as leading zeros: its first term is u(k − 1).
+        let phi = friction.filtered(k, 1, &form.b, f, partial, velocity);
+        out[k] = partial + f * phi;
+        friction.settle(k, 1, velocity(out[k]));
     }
     out
 }
@@ -406,11 +409,13 @@ pub fn validate(
         .unwrap_or_default();
     let form = lag_form(plant)?;
     let start = form.start(0).min(n);
-    // Output error fitted its Coulomb term with the simulated velocity's sign: simulate it so.
-    let simulated_sign =
-        fit.method == Method::OutputError && fit.structure.friction == FrictionTerm::Coulomb;
-    let simulated = if simulated_sign {
-        simulate_coulomb(&form, y, u, (c, y), start, Simulated::Position)
+    // Output error fitted its friction at the input (a Coulomb sign from the simulated
+    // velocity): simulate it so.
+    let input_side =
+        fit.method == Method::OutputError && fit.structure.friction != FrictionTerm::None;
+    let friction = (fit.structure.friction, fit.friction_input_v(), y);
+    let simulated = if input_side {
+        simulate_input_friction(&form, y, u, friction, start, Simulated::Position)
     } else {
         simulate(&form, y, u, &disturbance, start)
     };
@@ -423,8 +428,8 @@ pub fn validate(
         .map(|k| if k == 0 { 0.0 } else { y[k] - y[k - 1] })
         .collect();
     let vstart = vform.start(1).min(n);
-    let dv = if simulated_sign {
-        simulate_coulomb(&vform, &dy, u, (c, y), vstart, Simulated::Velocity)
+    let dv = if input_side {
+        simulate_input_friction(&vform, &dy, u, friction, vstart, Simulated::Velocity)
     } else {
         simulate(&vform, &dy, u, &disturbance, vstart)
     };

@@ -46,15 +46,17 @@
 //!   (the direct method) they identify badly: an integrating plant simulated open loop over a
 //!   record the feedback keeps near 0 drifts with the smallest gain error.
 //!
-//! **What is left** (measured, recommended model, default rig seed 0): the closed-loop data
-//! read p −0.4 % but K +2.5 %; with the beam mode off K reads −0.2 %, with the dry friction
-//! off −0.02 %. The same pair of switches explains the zero-mean experiment's worst seeds at
-//! `vary = 0.2` (3 and 4: p −6 %, every model misses the step's final velocity; with the mode
-//! off every seed reads K within 1.1 % and p within 3 %). The cause is the models' friction
-//! term: it enters the difference equation on its own (c·w(k), through 1/A(z)), while on the
-//! rig the friction torque acts where the input does and reaches the encoder through the
-//! mode, B(z)/A(z)·(u − Fc·sgn ω). With one-way rotation the two agree (a constant); when the
-//! friction reverses, the mode rings at each reversal and the linear part absorbs it.
+//! **The friction's entry** (measured, recommended model, default rig seed 0): while the
+//! models' friction term entered the difference equation on its own (c·w(k), through 1/A(z)),
+//! the closed-loop data read p −0.4 % but K +2.5 % (−0.2 % with the beam mode off, −0.02 % with
+//! the dry friction off): on the rig the friction torque acts where the input does and reaches
+//! the encoder through the mode, B(z)/A(z)·(u − Fc·sgn ω), and at each reversal the mode rang.
+//! Output error now puts it there ([`mod@crate::identify::input_friction`]): the closed-loop
+//! data read K −0.15 %, p −0.8 % (`vary = 0.2`, seeds 1–10: K within +0.6 %). **What is left**:
+//! the zero-mean experiment reads K −1.1 % (seed 0; worst +3.1 % at seed 2 of `vary = 0.2`),
+//! −0.2 % with the mode off and +0.01 % with the dry friction off: the Coulomb sign is taken
+//! from the model's simulated angle, which rings with the mode, while the rig's friction
+//! follows the motor's velocity.
 //!
 //! **Randomness** is ChaCha8 seeded with the seed on stream 0 ([`SIGNAL_STREAM`]): the binary
 //! sequence is drawn first, then the normal one (`rand_distr::StandardNormal`). Parameter
