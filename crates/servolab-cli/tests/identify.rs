@@ -371,7 +371,19 @@ fn text_prints_every_models_sentences_as_in_the_json() {
     let json = servolab().args(args).arg("--json").assert().success();
     let v: serde_json::Value = serde_json::from_slice(&json.get_output().stdout).unwrap();
     let table = v["identification"]["table"].as_array().unwrap();
-    assert_eq!(table.len(), 12, "orders 1..3, free and imposed, ARX and OE");
+    // Every structure is in the table or among the failures, with its reason. Here oe1ic
+    // fails: at its optimum the Coulomb term (at the input, signed by the simulated velocity)
+    // has no effect on the simulated output, and the refinement says so.
+    let failures = v["identification"]["failures"].as_array().unwrap();
+    assert_eq!(
+        table.len() + failures.len(),
+        12,
+        "orders 1..3, free and imposed, ARX and OE"
+    );
+    for f in failures {
+        assert_eq!(f["method"], "output_error", "{f}");
+        assert!(f["reason"].as_str().unwrap().contains("no effect"), "{f}");
+    }
     assert!(text.contains("in words, per model:"), "{text}");
     for row in table {
         let label = row["label"].as_str().unwrap();

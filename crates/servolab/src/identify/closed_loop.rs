@@ -156,32 +156,12 @@ fn controller_step(d: &DifferenceEquation, e: &[f64], v: &[f64], k: usize) -> f6
     out
 }
 
-/// Refines `start` (an ARX fit of the same closed-loop segments) by output error on the closed
-/// loop of `feedback` (the indirect method, module doc).
+/// Output-error refinement of `start` (an ARX fit of the same segments) as `feedback` asks: on
+/// the measured input ([`crate::identify::refine_output_error`]), or on the closed loop of the
+/// known controller (the indirect method, module doc).
 ///
-/// Fails like [`crate::identify::refine_output_error`], when `feedback` is
-/// [`Feedback::OpenLoop`], and when a test signal cannot be recovered ([`test_signal`]).
-pub fn refine_closed_loop(
-    segments: &[Segment<'_>],
-    start: &FittedModel,
-    feedback: &Feedback,
-    sample_time_s: f64,
-    options: &OeOptions,
-) -> Result<FittedModel> {
-    let Feedback::KnownController {
-        controller,
-        command_limit_v,
-    } = *feedback
-    else {
-        return Err(Error::InvalidModelStructure {
-            reason: "the closed-loop refinement needs the known controller".into(),
-        });
-    };
-    let problem = LoopProblem::new(segments, start.structure, controller, command_limit_v)?;
-    minimize_simulation_error(&problem, start, sample_time_s, options)
-}
-
-/// Output-error refinement as `feedback` asks: open loop or the closed loop.
+/// Fails like [`crate::identify::refine_output_error`], and on closed-loop data when a test
+/// signal cannot be recovered ([`test_signal`]).
 pub fn refine(
     segments: &[Segment<'_>],
     start: &FittedModel,
@@ -189,12 +169,16 @@ pub fn refine(
     sample_time_s: f64,
     options: &OeOptions,
 ) -> Result<FittedModel> {
-    match feedback {
+    match *feedback {
         Feedback::OpenLoop => {
             crate::identify::refine_output_error(segments, start, sample_time_s, options)
         }
-        Feedback::KnownController { .. } => {
-            refine_closed_loop(segments, start, feedback, sample_time_s, options)
+        Feedback::KnownController {
+            controller,
+            command_limit_v,
+        } => {
+            let problem = LoopProblem::new(segments, start.structure, controller, command_limit_v)?;
+            minimize_simulation_error(&problem, start, sample_time_s, options)
         }
     }
 }
@@ -533,7 +517,7 @@ mod tests {
             controller: PD,
             command_limit_v: 4.0,
         };
-        let fit = refine_closed_loop(&seg, &start, &feedback, 0.04, &OeOptions::default()).unwrap();
+        let fit = refine(&seg, &start, &feedback, 0.04, &OeOptions::default()).unwrap();
         for (x, t) in fit.parameters().iter().zip(truth) {
             assert!((x / t - 1.0).abs() < 1e-9, "{x} vs {t}");
         }

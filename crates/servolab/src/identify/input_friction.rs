@@ -29,8 +29,11 @@
 //! Coulomb column's own two-sign mean, so little changed; for the order-4 model carrying the beam
 //! mode the two differ wherever the velocity reverses. Measured on the default rig, seed 0,
 //! closed-loop experiment: the recommended oe4ic read K +2.46 % (−0.18 % with the mode off,
-//! −0.02 % with the dry friction off) with the term beside B, and within the 1 % bound through B
-//! (`crates/servolab/examples/identify_sweep.rs`).
+//! −0.02 % with the dry friction off) with the term beside B; through B the recommended oe3c
+//! reads −0.15 % (`crates/servolab/examples/identify_sweep.rs`; every row in
+//! `docs/identification-sweep.md`). The zero-mean experiment reads K −1.12 % through B (+0.16 %
+//! beside it): its Coulomb sign comes from the simulated angle, which rings with the mode, while
+//! the rig's friction follows the motor.
 
 use crate::identify::structure::{FrictionTerm, velocity_sign};
 
