@@ -422,7 +422,7 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
     check_output_moves(&segments)?;
     closed_loop::check_recoverable(&segments, &options.feedback)?;
 
-    let (fits, failures, first_error) = fit_all(&segments, &structures, options, t);
+    let (fits, mut failures, first_error) = fit_all(&segments, &structures, options, t);
     if fits.is_empty() {
         return Err(first_error.unwrap_or(Error::InvalidModelStructure {
             reason: "no model structure was requested".into(),
@@ -433,11 +433,38 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         residual_lags: options.residual_lags,
         keep_traces: options.traces != Traces::Off,
     };
-    let analyzed: Vec<Result<IdentifiedModel>> = fits
+    let analyzed: Vec<(FitFailure, Result<IdentifiedModel>)> = fits
         .into_par_iter()
-        .map(|fit| analyze(fit, set, &segments, &validation_names, basis, settings))
+        .map(|fit| {
+            let failure = FitFailure {
+                label: fit.label(),
+                structure: fit.structure,
+                method: fit.method,
+                reason: String::new(),
+            };
+            let model = analyze(fit, set, &segments, &validation_names, basis, settings);
+            (failure, model)
+        })
         .collect();
-    let mut models = analyzed.into_iter().collect::<Result<Vec<_>>>()?;
+    // A fit whose G(z) cannot be analyzed (e.g. its roots do not converge) is a failure of
+    // that structure, not of the identification.
+    let mut models = Vec::with_capacity(analyzed.len());
+    let mut analysis_error = None;
+    for (failure, model) in analyzed {
+        match model {
+            Ok(m) => models.push(m),
+            Err(e) => {
+                failures.push(FitFailure {
+                    reason: e.to_string(),
+                    ..failure
+                });
+                analysis_error.get_or_insert(e);
+            }
+        }
+    }
+    if models.is_empty() {
+        return Err(analysis_error.expect("a fit was analyzed"));
+    }
     let recommendation = recommend_among(&mut models, options)?;
     if options.traces == Traces::Recommended {
         drop_traces_except(&mut models, &recommendation.label);
