@@ -3,8 +3,10 @@
 use std::io::Write;
 
 use anyhow::Result;
+use servolab::controller::SampledController;
 use servolab::lti::frequency::default_grid;
 use servolab::lti::margins::{StabilityMargins, margins};
+use servolab::lti::{Discrete, TransferFunction};
 
 use crate::args::MarginsArgs;
 use crate::commands::show;
@@ -59,6 +61,17 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
         writeln!(out)?;
         return Ok(());
     }
+    write_text(&mut out, &controller, loop_gain, &m, ms)
+}
+
+/// The margins in words, one figure per line.
+fn write_text(
+    out: &mut impl Write,
+    controller: &SampledController,
+    loop_gain: &TransferFunction<Discrete>,
+    m: &StabilityMargins,
+    ms: Option<f64>,
+) -> Result<()> {
     writeln!(
         out,
         "controller  {}",
@@ -112,6 +125,6 @@ pub fn run(args: &MarginsArgs) -> Result<()> {
         )?,
         None => writeln!(out, "Ms          none (the closed loop is unstable)")?,
     }
-    writeln!(out, "closed loop {}", stability_text(&m))?;
+    writeln!(out, "closed loop {}", stability_text(m))?;
     Ok(())
 }

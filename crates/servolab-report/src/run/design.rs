@@ -108,18 +108,7 @@ fn design_block(
     }
     let kind = d.kind.to_string();
     let mut blocks = vec![
-        Block::Paragraph(format!(
-            "D(z) = {} = {} with {params}. {}{}{}",
-            d.kind.formula(),
-            p.controller_transfer_function,
-            d.rule,
-            if d.rule.ends_with('.') { "" } else { "." },
-            if d.submitted {
-                " This is the submitted design of its form."
-            } else {
-                ""
-            }
-        )),
+        Block::Paragraph(formula_words(d, &params)),
         Block::Paragraph(rig_words(r, d)),
         Block::Table(Table {
             header: vec!["figure".into(), "predicted".into(), lab_label(r).into()],
@@ -149,28 +138,50 @@ fn design_block(
         )?;
         blocks.push(bode);
     }
-    blocks.push(
-        figures.plot(
-            &format!("{} trajectory", d.file_name_part()),
-            3,
-            &run_plots(
-                (&r.trajectory.time_s, &r.trajectory.position_counts),
-                Some(&d.predicted.trajectory_run.samples),
-                d.lab.as_ref().map(|l| (lab_label(r), &l.samples)),
-                r.config.design.command_limit_v,
-                &kind,
-            ),
-            &match r.lab_rig {
-                Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_rig_name(r)),
-                None => format!("{name} on the trajectory: tracking, error and command, predicted (not run on a rig)."),
-            },
-        )?
-    );
+    blocks.push(trajectory_figure(r, d, figures)?);
     Ok(Block::Details {
         id: format!("design-{i}-{kind}"),
         summary,
         blocks,
     })
+}
+
+/// D(z) as a formula and with its numbers, the rule that placed it, and whether it is submitted.
+fn formula_words(d: &DesignOutcome, params: &str) -> String {
+    let p = &d.predicted;
+    format!(
+        "D(z) = {} = {} with {params}. {}{}{}",
+        d.kind.formula(),
+        p.controller_transfer_function,
+        d.rule,
+        if d.rule.ends_with('.') { "" } else { "." },
+        if d.submitted {
+            " This is the submitted design of its form."
+        } else {
+            ""
+        }
+    )
+}
+
+/// The design on the trajectory: tracking, error and command, predicted and on the lab's rig.
+fn trajectory_figure(r: &RunResult, d: &DesignOutcome, figures: &mut Figures) -> Result<Block> {
+    let name = d.label();
+    let kind = d.kind.to_string();
+    figures.plot(
+        &format!("{} trajectory", d.file_name_part()),
+        3,
+        &run_plots(
+            (&r.trajectory.time_s, &r.trajectory.position_counts),
+            Some(&d.predicted.trajectory_run.samples),
+            d.lab.as_ref().map(|l| (lab_label(r), &l.samples)),
+            r.config.design.command_limit_v,
+            &kind,
+        ),
+        &match r.lab_rig {
+            Some(_) => format!("{name} on the trajectory: tracking, error and command, predicted and on the {}.", lab_rig_name(r)),
+            None => format!("{name} on the trajectory: tracking, error and command, predicted (not run on a rig)."),
+        },
+    )
 }
 
 /// The parameters in words, with the PID gains where the form has them.

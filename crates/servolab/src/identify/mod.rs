@@ -433,38 +433,15 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
         residual_lags: options.residual_lags,
         keep_traces: options.traces != Traces::Off,
     };
-    let analyzed: Vec<(FitFailure, Result<IdentifiedModel>)> = fits
-        .into_par_iter()
-        .map(|fit| {
-            let failure = FitFailure {
-                label: fit.label(),
-                structure: fit.structure,
-                method: fit.method,
-                reason: String::new(),
-            };
-            let model = analyze(fit, set, &segments, &validation_names, basis, settings);
-            (failure, model)
-        })
-        .collect();
-    // A fit whose G(z) cannot be analyzed (e.g. its roots do not converge) is a failure of
-    // that structure, not of the identification.
-    let mut models = Vec::with_capacity(analyzed.len());
-    let mut analysis_error = None;
-    for (failure, model) in analyzed {
-        match model {
-            Ok(m) => models.push(m),
-            Err(e) => {
-                failures.push(FitFailure {
-                    reason: e.to_string(),
-                    ..failure
-                });
-                analysis_error.get_or_insert(e);
-            }
-        }
-    }
-    if models.is_empty() {
-        return Err(analysis_error.expect("a fit was analyzed"));
-    }
+    let mut models = analyze_all(
+        fits,
+        &mut failures,
+        set,
+        &segments,
+        &validation_names,
+        basis,
+        settings,
+    )?;
     let recommendation = recommend_among(&mut models, options)?;
     if options.traces == Traces::Recommended {
         drop_traces_except(&mut models, &recommendation.label);
@@ -507,6 +484,52 @@ pub fn identify(set: &ExperimentSet, options: &IdentifyOptions) -> Result<Identi
     };
     id.explanation = explain(&id);
     Ok(id)
+}
+
+/// Validates every fit; a fit whose G(z) cannot be analyzed (e.g. its roots do not converge)
+/// joins `failures` as a failure of that structure, not of the identification.
+///
+/// Errors: the first analysis error when no fit could be analyzed.
+fn analyze_all(
+    fits: Vec<FittedModel>,
+    failures: &mut Vec<FitFailure>,
+    set: &ExperimentSet,
+    segments: &[Segment<'_>],
+    validation_names: &[String],
+    basis: ValidationBasis,
+    settings: ValidationSettings,
+) -> Result<Vec<IdentifiedModel>> {
+    let analyzed: Vec<(FitFailure, Result<IdentifiedModel>)> = fits
+        .into_par_iter()
+        .map(|fit| {
+            let failure = FitFailure {
+                label: fit.label(),
+                structure: fit.structure,
+                method: fit.method,
+                reason: String::new(),
+            };
+            let model = analyze(fit, set, segments, validation_names, basis, settings);
+            (failure, model)
+        })
+        .collect();
+    let mut models = Vec::with_capacity(analyzed.len());
+    let mut analysis_error = None;
+    for (failure, model) in analyzed {
+        match model {
+            Ok(m) => models.push(m),
+            Err(e) => {
+                failures.push(FitFailure {
+                    reason: e.to_string(),
+                    ..failure
+                });
+                analysis_error.get_or_insert(e);
+            }
+        }
+    }
+    match analysis_error {
+        Some(e) if models.is_empty() => Err(e),
+        _ => Ok(models),
+    }
 }
 
 /// The experiments not used for estimation, and whether the scores are therefore independent.
