@@ -7,7 +7,12 @@
 //!
 //! Roots are the eigenvalues of the companion matrix (nalgebra's Schur decomposition), each
 //! polished by guarded Newton steps on the original polynomial; roots at zero are split off
-//! exactly first, and degrees one and two use closed forms.
+//! exactly first, and degrees one and two use closed forms. nalgebra's real Schur iteration
+//! does not converge on some companion matrices (it returns NaN eigenvalues: for example a
+//! plant pole at z = 1 cancelled by a near-double controller pole, met by the tuner at
+//! T = 0.02 s); then the roots come from the Aberth–Ehrlich simultaneous iteration written
+//! here ([`aberth_roots`]), since no well-kept crate offers a polynomial root finder that is
+//! robust to clustered roots.
 //!
 //! ```
 //! use servolab::poly::Polynomial;
@@ -338,13 +343,99 @@ fn companion_roots(p: &Polynomial) -> Result<Vec<Complex64>> {
     }
     let eig = m.complex_eigenvalues();
     let roots: Vec<Complex64> = eig.iter().copied().collect();
-    if roots.iter().any(|r| !r.re.is_finite() || !r.im.is_finite()) {
-        return Err(Error::Numerical {
-            operation: "polynomial roots".into(),
-            reason: "the companion-matrix eigenvalues did not converge".into(),
-        });
+    if roots.iter().all(|r| r.re.is_finite() && r.im.is_finite()) {
+        return Ok(roots);
     }
-    Ok(roots)
+    aberth_roots(p).ok_or_else(|| Error::Numerical {
+        operation: "polynomial roots".into(),
+        reason: "neither the companion-matrix eigenvalues nor the Aberth–Ehrlich iteration \
+                 converged"
+            .into(),
+    })
+}
+
+/// The Aberth–Ehrlich iteration's limit on sweeps; it converges cubically from the start
+/// below, so a few dozen sweeps suffice for simple roots and a few hundred for clusters.
+const ABERTH_SWEEPS: usize = 500;
+
+/// All roots of `p` (degree ≥ 1) by the Aberth–Ehrlich simultaneous iteration: each estimate
+/// rᵢ moves by the Newton step w = p/p′ corrected for the other estimates,
+/// rᵢ ← rᵢ − w / (1 − w Σⱼ≠ᵢ 1/(rᵢ − rⱼ)) (Gauss–Seidel order). The start is n points on the
+/// circle of radius max |aₖ/aₙ|^(1/(n−k)) (the roots' size), turned off the real axis so that
+/// no two start equal or conjugate; the settled estimates are made conjugate-symmetric
+/// ([`conjugate_symmetric`]). `None` when they do not settle within [`ABERTH_SWEEPS`].
+fn aberth_roots(p: &Polynomial) -> Option<Vec<Complex64>> {
+    let n = p.ascending.len() - 1;
+    let lead = p.ascending[n];
+    let dp = p.derivative();
+    let radius = (0..n)
+        .map(|k| (p.ascending[k] / lead).abs().powf(1.0 / (n - k) as f64))
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut r: Vec<Complex64> = (0..n)
+        .map(|i| {
+            let angle = std::f64::consts::TAU * (i as f64 + 0.25) / n as f64 + 0.4;
+            Complex64::from_polar(radius, angle)
+        })
+        .collect();
+    // An estimate is settled once |p(r)| is at the rounding level of evaluating p there.
+    let rounding = |z: Complex64| {
+        let size = p
+            .ascending
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * z.norm() + c.abs());
+        8.0 * (n as f64) * f64::EPSILON * size
+    };
+    for _ in 0..ABERTH_SWEEPS {
+        let mut settled = true;
+        for i in 0..n {
+            let value = p.eval_complex(r[i]);
+            if value.norm() <= rounding(r[i]) {
+                continue;
+            }
+            settled = false;
+            let w = value / dp.eval_complex(r[i]);
+            let repulsion: Complex64 = (0..n)
+                .filter(|&j| j != i)
+                .map(|j| (r[i] - r[j]).inv())
+                .sum();
+            let step = w / (1.0 - w * repulsion);
+            if !step.re.is_finite() || !step.im.is_finite() {
+                return None;
+            }
+            r[i] -= step;
+        }
+        if settled {
+            return Some(conjugate_symmetric(r));
+        }
+    }
+    None
+}
+
+/// The estimates of a real polynomial's roots made exactly real or in exact conjugate pairs, as
+/// the companion matrix's are: each estimate, largest imaginary part first, is matched with the
+/// remaining estimate whose conjugate is nearest; matched with itself it is real, else the pair
+/// becomes m and m̄ with m their mean.
+fn conjugate_symmetric(mut left: Vec<Complex64>) -> Vec<Complex64> {
+    left.sort_by(|a, b| b.im.abs().total_cmp(&a.im.abs()));
+    let mut out = Vec::with_capacity(left.len());
+    while !left.is_empty() {
+        let r = left.remove(0);
+        let nearest = (0..left.len()).min_by(|&i, &j| {
+            (r - left[i].conj())
+                .norm()
+                .total_cmp(&(r - left[j].conj()).norm())
+        });
+        match nearest {
+            Some(j) if (r - left[j].conj()).norm() < (r - r.conj()).norm() => {
+                let m = (r + left.remove(j).conj()) * 0.5;
+                out.extend([m, m.conj()]);
+            }
+            _ => out.push(Complex64::new(r.re, 0.0)),
+        }
+    }
+    out
 }
 
 /// A few guarded Newton steps: a step is kept only if it reduces |p(r)|.
@@ -423,6 +514,62 @@ impl Neg for &Polynomial {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A cubic on which nalgebra's Schur iteration returns NaN (met by the tuner at T = 0.02 s:
+    /// a pole at 0.99596 nearly double, one at 5.35e-5). Reference: numpy 2.4.6,
+    /// `np.roots([1.0, -1.9919660219146977, 0.9920354627677661, -5.3089814665590615e-5])` =
+    /// 0.995956243, 0.995956257, 5.35217970e-05; the double pair is only determined to about
+    /// √ε relative (the tolerance 1e-7), the simple root to 1e-12.
+    #[test]
+    fn a_companion_matrix_schur_cannot_settle_still_has_its_roots() {
+        let p = Polynomial::from_descending(&[
+            1.0,
+            -1.9919660219146977,
+            0.9920354627677661,
+            -5.3089814665590615e-5,
+        ]);
+        let mut roots = p.roots().unwrap();
+        roots.sort_by(|a, b| a.re.total_cmp(&b.re));
+        assert!((roots[0] - Complex64::new(5.35217970e-05, 0.0)).norm() < 1e-12);
+        for r in &roots[1..] {
+            assert!((r - Complex64::new(0.99595625, 0.0)).norm() < 1e-7, "{r}");
+        }
+        // Vieta: the sum of the roots is 1.9919660219146977 (to the pair's √ε).
+        let sum: Complex64 = roots.iter().sum();
+        assert!(
+            (sum.re - 1.9919660219146977).abs() < 1e-7 && sum.im.abs() < 1e-12,
+            "{sum}"
+        );
+    }
+
+    /// The fallback on its own agrees with the companion matrix on well-separated roots.
+    #[test]
+    fn aberth_agrees_with_the_companion_matrix() {
+        // (z − 0.9)(z + 0.5)(z² − 1.2 z + 0.61)(z − 2): roots 0.9, −0.5, 0.6 ± 0.5j, 2.
+        let p = Polynomial::from_descending(&[1.0, -0.9])
+            * Polynomial::from_descending(&[1.0, 0.5])
+            * Polynomial::from_descending(&[1.0, -1.2, 0.61])
+            * Polynomial::from_descending(&[1.0, -2.0]);
+        let aberth = aberth_roots(&p).unwrap();
+        let exact = [
+            Complex64::new(0.9, 0.0),
+            Complex64::new(-0.5, 0.0),
+            Complex64::new(0.6, 0.5),
+            Complex64::new(0.6, -0.5),
+            Complex64::new(2.0, 0.0),
+        ];
+        assert_eq!(aberth.len(), exact.len());
+        for e in &exact {
+            let nearest = aberth
+                .iter()
+                .map(|a| (a - e).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest < 1e-12,
+                "{e}: nearest estimate {nearest} away in {aberth:?}"
+            );
+        }
+    }
 
     fn sorted_re(mut v: Vec<Complex64>) -> Vec<Complex64> {
         v.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
