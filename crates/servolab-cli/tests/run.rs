@@ -153,9 +153,11 @@ fn run_writes_every_output_and_agrees_with_the_library() {
         );
     }
     check_table(&String::from_utf8(out.stdout).unwrap(), &library);
-    check_report(
-        &std::fs::read_to_string(a.path().join("report.html")).unwrap(),
-        &library,
+    let html = std::fs::read_to_string(a.path().join("report.html")).unwrap();
+    check_report(&html, &library);
+    common::check_feedforward_sentence(
+        &html,
+        &common::json(&std::fs::read_to_string(a.path().join("summary.json")).unwrap()),
     );
     // The figure files are the report crate's, byte for byte, for the library's result.
     let report = servolab_report::render_run(&library).unwrap();

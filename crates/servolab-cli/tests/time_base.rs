@@ -40,6 +40,9 @@ fn data_at_twenty_milliseconds_runs_on_one_time_base() {
     assert!(html.contains("sampled at T = 0.02 s"));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // At T = 0.02 s Part II is placed on a canonical realization of the 6-state mode model, where
+    // the feed-forward can do worse than N̄: the report's sentence follows the figures either way.
+    common::check_feedforward_sentence(&html, &summary);
     // Predicted and measured come from loops at one rate: the submitted lead's lab RMS is
     // within a factor of two of its prediction (friction and quantization only), where a rig
     // at 0.04 s measured 93 against a predicted 160.

@@ -51,3 +51,38 @@ pub fn skip_or_fail(switch: &str, message: &str) {
     }
     eprintln!("SKIPPED: {message} (set {switch}=1 to make this a failure)");
 }
+
+/// The report's sentence on the trajectory feed-forward agrees with `summary.json`: it says the
+/// feed-forward brings the RMS down only where the feed-forward row's lab RMS is below the N̄
+/// row's at the same poles, and that it does not help otherwise.
+pub fn check_feedforward_sentence(html: &str, summary: &serde_json::Value) {
+    let rms_of = |feedforward: &str| {
+        summary["designs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|d| {
+                d["kind"] == "ss"
+                    && d["structure"]["feedforward"] == feedforward
+                    && d["structure"]["integral"].is_null()
+            })
+            .map(|d| {
+                d["lab_rms_error_counts"]
+                    .as_f64()
+                    .or_else(|| d["predicted_rms_error_counts"].as_f64())
+                    .unwrap()
+            })
+    };
+    let (Some(nbar), Some(ff)) = (rms_of("nbar"), rms_of("trajectory")) else {
+        panic!("the run has N̄ and feed-forward Part II rows");
+    };
+    let (helps, does_not) = (
+        html.contains("the trajectory feed-forward brings it to"),
+        html.contains("the trajectory feed-forward does not help here"),
+    );
+    assert_eq!(
+        (helps, does_not),
+        (ff < nbar, ff >= nbar),
+        "N̄ {nbar} counts, feed-forward {ff} counts"
+    );
+}

@@ -376,6 +376,43 @@ fn figure_of(d: &StateSpaceOutcome) -> f64 {
         })
 }
 
+/// What the trajectory feed-forward does against N̄ at the same poles, read from both figures:
+/// why it helps when it does; when it does not, whether it already fails on the design model.
+fn feedforward_words(nbar: &StateSpaceOutcome, ff: &StateSpaceOutcome, which: &str) -> String {
+    let (with_nbar, with_ff) = (figure_of(nbar), figure_of(ff));
+    let head = format!(
+        "At the same poles, state feedback with N̄ gives {} counts RMS ({which}); ",
+        format::number(with_nbar, 4)
+    );
+    if with_ff < with_nbar {
+        return format!(
+            "{head}the trajectory feed-forward brings it to {} counts: the loop no longer waits for an error to move, so the poles only have to correct what the model does not predict. ",
+            format::number(with_ff, 4)
+        );
+    }
+    let (nbar_model, ff_model) = (
+        nbar.predicted.metrics.rms_error_counts,
+        ff.predicted.metrics.rms_error_counts,
+    );
+    let where_it_fails = if ff_model >= nbar_model {
+        format!(
+            "it is worse on the design model too ({} against {} counts predicted), so the feed-forward as designed, not the rig, is at fault",
+            format::number(ff_model, 4),
+            format::number(nbar_model, 4)
+        )
+    } else {
+        format!(
+            "on the design model it is better ({} against {} counts predicted), so the rig departs from the model the feed-forward is computed from",
+            format::number(ff_model, 4),
+            format::number(nbar_model, 4)
+        )
+    };
+    format!(
+        "{head}the trajectory feed-forward does not help here: {} counts; {where_it_fails}. ",
+        format::number(with_ff, 4)
+    )
+}
+
 fn discussion(r: &RunResult, ss: &StateSpaceStage) -> String {
     let which = if r.lab_rig.is_some() {
         lab_label(r)
@@ -385,11 +422,7 @@ fn discussion(r: &RunResult, ss: &StateSpaceStage) -> String {
     let mut text = String::new();
     let by_name = |name: &str| ss.designs.iter().find(|d| d.name == name);
     if let (Some(nbar), Some(ff)) = (by_name(NBAR), by_name(FEEDFORWARD)) {
-        text.push_str(&format!(
-            "At the same poles, state feedback with N̄ gives {} counts RMS ({which}); the trajectory feed-forward brings it to {} counts: the loop no longer waits for an error to move, so the poles only have to correct what the model does not predict. ",
-            format::number(figure_of(nbar), 4),
-            format::number(figure_of(ff), 4),
-        ));
+        text.push_str(&feedforward_words(nbar, ff, which));
     }
     if let Some((form, rms)) = best_part_one(r) {
         text.push_str(&format!(
