@@ -11,7 +11,7 @@
 //! does not converge on some companion matrices (it returns NaN eigenvalues: for example a
 //! plant pole at z = 1 cancelled by a near-double controller pole, met by the tuner at
 //! T = 0.02 s); then the roots come from the Aberth–Ehrlich simultaneous iteration written
-//! here ([`aberth_roots`]), since no well-kept crate offers a polynomial root finder that is
+//! here (`aberth_roots`), since no well-kept crate offers a polynomial root finder that is
 //! robust to clustered roots.
 //!
 //! ```
