@@ -51,6 +51,26 @@ pub struct BodeData {
     pub closed_loop: FrequencyResponse,
 }
 
+/// Points of [`BodeData`]'s grid, up to the Nyquist frequency.
+pub const BODE_POINTS: usize = 400;
+
+/// The Bode data of the loop `loop_gain` and of its closed loop `closed_loop` = L/(1 + L), on
+/// [`default_grid`] of L with [`BODE_POINTS`] points: what [`evaluate_design`] gives for D G, and
+/// what any other loop (Part II's, broken at the plant input) is drawn from.
+///
+/// # Errors
+/// Roots of L that cannot be computed; a response that cannot be evaluated.
+pub fn bode_data(
+    loop_gain: &TransferFunction<Discrete>,
+    closed_loop: &TransferFunction<Discrete>,
+) -> Result<BodeData> {
+    let grid = default_grid(loop_gain, BODE_POINTS)?;
+    Ok(BodeData {
+        open_loop: frequency_response(loop_gain, &grid)?,
+        closed_loop: frequency_response(closed_loop, &grid)?,
+    })
+}
+
 /// One design, evaluated.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DesignEvaluation {
@@ -68,7 +88,7 @@ pub struct DesignEvaluation {
     pub dominant_pole: Option<DominantPole>,
     /// Margins and the closed loop's stability.
     pub margins: StabilityMargins,
-    /// Bode data (400 points up to the Nyquist frequency).
+    /// Bode data ([`BODE_POINTS`] points up to the Nyquist frequency, [`bode_data`]).
     pub bode: BodeData,
     /// The closed loop's unit-step response.
     pub step: StepAnalysis,
@@ -111,11 +131,7 @@ pub fn evaluate_design(
     let loop_gain = the_loop.loop_gain().clone();
     let zeros = loop_gain.zeros()?;
     let dominant_pole = dominant(&closed_loop_poles, &zeros, t);
-    let grid = default_grid(&loop_gain, 400)?;
-    let bode = BodeData {
-        open_loop: frequency_response(&loop_gain, &grid)?,
-        closed_loop: frequency_response(&closed, &grid)?,
-    };
+    let bode = bode_data(&loop_gain, &closed)?;
     let trajectory_run = Simulation::new(plant, controller, options)?.run(reference)?;
     let m = trajectory_run.metrics;
     Ok(DesignEvaluation {
