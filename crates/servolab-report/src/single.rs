@@ -129,7 +129,11 @@ pub fn bode_figure(
     margins: &StabilityMargins,
     sensitivity_peak: Option<f64>,
 ) -> Figure {
-    let mut panels = bode_plots(bode, margins);
+    bode_panels_figure(bode_plots(bode, margins), sensitivity_peak)
+}
+
+/// The Bode figure of `panels` ([`bode_figure`]'s): Ms in the first panel's title when given.
+pub(crate) fn bode_panels_figure(mut panels: Vec<Plot>, sensitivity_peak: Option<f64>) -> Figure {
     if let (Some(ms), Some(first)) = (sensitivity_peak, panels.first_mut()) {
         first.title = format!("{} (Ms {})", first.title, format::number(ms, 3));
     }

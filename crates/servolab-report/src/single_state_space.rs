@@ -1,8 +1,9 @@
 //! The report's figures for one Part II (state-space) design, as [`crate::single`] gives them
 //! for a Part I controller: the z-plane with the closed-loop poles of the state feedback (the
 //! integrator's included), the estimator-error poles and the plant's poles on the labelled ζ/ωn
-//! grid; the closed loop's unit step on the model; tracking, error and command v with the ±4 V
-//! band, predicted on the model and measured on the rig; the figures table and every missed
+//! grid; the Bode diagram of the loop broken at the plant input, with its margins and Ms; the
+//! closed loop's unit step on the model; tracking, error and command v with the ±4 V band,
+//! predicted on the model and measured on the rig; the figures table and every missed
 //! specification.
 //!
 //! Every number comes from the `servolab` core: the loop on the design model is
@@ -10,8 +11,12 @@
 //! [`servolab::pipeline::state_space::evaluate_state_space_on_rig`] (the run's own Part II lab
 //! stage) and the missed specifications are those of the design's `summary.json` row
 //! ([`servolab::pipeline::state_space::summary_row`]). The margins and Ms are those of the loop
-//! broken at the plant input ([`servolab::statespace::loop_gain`]); its Bode diagram is not drawn
-//! here.
+//! broken at the plant input ([`servolab::statespace::loop_gain`]), and its Bode diagram
+//! ([`StateSpaceAnalysis::bode_figure`]) is Part I's ([`crate::single::bode_figure`]'s panels)
+//! drawn from that L(z): the core's Bode grid and data
+//! ([`servolab::design::evaluate::bode_data`]) and the core's margins
+//! ([`servolab::lti::margins::margins`], the function `plant_input_loop` takes its GM and PM
+//! from), so the figure's margins are the headline's.
 //!
 //! ```
 //! use servolab::pipeline::state_space::GainChoice;
@@ -25,15 +30,19 @@
 //! let options = AnalysisOptions { rig: None, ..AnalysisOptions::default() };
 //! let a = analyze_state_space("N̄", gain, &design(&plant, &spec).unwrap(), &options).unwrap();
 //! assert!(a.pole_figure().render().unwrap().csv.contains("closed-loop poles"));
+//! let bode = a.bode_figure().unwrap().unwrap().render().unwrap();
+//! assert!(bode.svg.contains("broken at the plant input") && bode.csv.contains("∠L"));
 //! ```
 
 use serde::Serialize;
+use servolab::design::evaluate::{BodeData, bode_data};
 use servolab::design::specs::SpecLimits;
 use servolab::design::targets::{ZPlaneGrid, default_z_plane_grid};
 use servolab::design::tune::Constraints;
 use servolab::design::verdict::hold_error_counts;
 use servolab::lab::evaluate::EvaluationOptions;
 use servolab::lti::Discrete;
+use servolab::lti::margins::{StabilityMargins, margins};
 use servolab::pipeline::state_space::{
     GainChoice, StateSpaceOutcome, StateSpaceStructure, evaluate_state_space_on_rig, summary_row,
 };
@@ -47,8 +56,8 @@ use servolab::trajectory::{Trajectory, TrajectorySpec, build_trajectory};
 
 use crate::format;
 use crate::plot::{Axis, Marker, Plot, Series, Style};
-use crate::run::design::{RootLocusView, step_samples_plot, with_grid};
-use crate::single::{AnalysisOptions, Figure, Miss, run_figure};
+use crate::run::design::{RootLocusView, bode_plots_titled, step_samples_plot, with_grid};
+use crate::single::{AnalysisOptions, Figure, Miss, bode_panels_figure, run_figure};
 use crate::specs::{AdviceSetting, MissContext, in_words};
 
 /// The command limit of the unit-step run, volts: far above any command of a unit step, so the
@@ -274,6 +283,49 @@ impl StateSpaceAnalysis {
             ],
             columns: 2,
         }
+    }
+
+    /// The Bode data and the margins of L(z), the loop broken at the plant input (the outcome's
+    /// `plant_input_loop`): the core's grid and data of L and of T = L/(1 + L), and the core's
+    /// margins of that L (module doc). `None` when that loop could not be formed (the
+    /// headline's margins are then absent too).
+    ///
+    /// # Errors
+    /// A loop whose closed loop, frequency response or margins cannot be computed.
+    pub fn plant_input_bode(
+        &self,
+    ) -> std::result::Result<Option<(BodeData, StabilityMargins)>, servolab::Error> {
+        let Some(at_input) = &self.outcome.plant_input_loop else {
+            return Ok(None);
+        };
+        let l = &at_input.loop_gain;
+        Ok(Some((bode_data(l, &l.unity_feedback()?)?, margins(l)?)))
+    }
+
+    /// The Bode diagram of [`StateSpaceAnalysis::plant_input_bode`], drawn as Part I draws
+    /// D G's: |L| and |T| with the crossovers, and ∠L with the phase margin, the loop's Ms in
+    /// the first panel's title. `None` without that loop.
+    ///
+    /// # Errors
+    /// As [`StateSpaceAnalysis::plant_input_bode`].
+    pub fn bode_figure(&self) -> std::result::Result<Option<Figure>, servolab::Error> {
+        let (Some((bode, m)), Some(at_input)) =
+            (self.plant_input_bode()?, &self.outcome.plant_input_loop)
+        else {
+            return Ok(None);
+        };
+        let panels = bode_plots_titled(
+            &bode,
+            &m,
+            [
+                "loop broken at the plant input: L and T",
+                "phase of L (broken at the plant input)",
+            ],
+        );
+        Ok(Some(bode_panels_figure(
+            panels,
+            Some(at_input.sensitivity_peak),
+        )))
     }
 
     /// The closed loop's unit step on the design model.

@@ -358,10 +358,24 @@ pub(crate) fn with_grid(mut plot: Plot, grid: &ZPlaneGrid, view: RootLocusView) 
 
 /// |L| and |T| in one panel with the crossovers, ∠L in the other with the phase margin.
 pub(crate) fn bode_plots(bode: &BodeData, m: &StabilityMargins) -> Vec<Plot> {
+    bode_plots_titled(
+        bode,
+        m,
+        ["loop gain L = DG and closed loop T", "phase of L"],
+    )
+}
+
+/// [`bode_plots`] with the magnitude panel's and the phase panel's titles given (a loop other
+/// than Part I's D G says which loop it is).
+pub(crate) fn bode_plots_titled(
+    bode: &BodeData,
+    m: &StabilityMargins,
+    [magnitude_title, phase_title]: [&str; 2],
+) -> Vec<Plot> {
     let b = &bode.open_loop;
     let cl = &bode.closed_loop;
     let mut mag = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("magnitude (dB)"))
-        .titled("loop gain L = DG and closed loop T")
+        .titled(magnitude_title)
         .with_series(Series::line("|L|", b.omega_rad_s.clone(), b.magnitude_db.clone()).as_curve())
         .with_series(
             Series::line("|T|", cl.omega_rad_s.clone(), cl.magnitude_db.clone())
@@ -372,7 +386,7 @@ pub(crate) fn bode_plots(bode: &BodeData, m: &StabilityMargins) -> Vec<Plot> {
         .with_guide(Orientation::Horizontal, 0.0, "0 dB")
         .sized(470, 280);
     let mut phase = Plot::new(Axis::log("ω (rad/s)"), Axis::linear("∠L (°)"))
-        .titled("phase of L")
+        .titled(phase_title)
         .without_legend()
         .with_series(
             Series::line("∠L", b.omega_rad_s.clone(), b.phase_deg.clone())
