@@ -81,6 +81,7 @@ function showSs(e) {
   showTable(e.table);
   showSsControls(e.spec);
   showPanels('ss-poles', e.panels.poles, null, e);
+  showPanels('ss-bode', e.panels.bode, null, e);
   showPanels('step', e.panels.step, null, e);
   showPanels('run', e.panels.run, null, e);
   $('undo').disabled = ss.history.length === 0;

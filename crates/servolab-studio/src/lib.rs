@@ -11,8 +11,9 @@
 //!
 //! Part II ([`state_space`]): a state-space design (pole placement or LQR by Bryson's rule, the
 //! estimator and its gain, integral action, N̄ or trajectory feed-forward) with its closed-loop
-//! and estimator poles on the z-plane, the step, tracking, error and command panels and the
-//! figures table on the model and the rig ([`servolab_report::single_state_space`]), saved as
+//! and estimator poles on the z-plane, the Bode diagram of the loop broken at the plant input
+//! with its margins and Ms, the step, tracking, error and command panels and the figures table
+//! on the model and the rig ([`servolab_report::single_state_space`]), saved as
 //! the lab file `<initials>ss….m`.
 //!
 //! - [`session`]: where it starts (a model file, data, a run folder's model and designs);

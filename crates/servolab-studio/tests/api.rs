@@ -207,7 +207,7 @@ fn state_space_designs_poles_figures_and_save() {
         rms > 0.0 && e["headline"]["rms_rig_counts"].as_f64().unwrap() > 0.0,
         "{e}"
     );
-    for (panel, count) in [("poles", 2), ("step", 1), ("run", 3)] {
+    for (panel, count) in [("poles", 2), ("bode", 2), ("step", 1), ("run", 3)] {
         assert_eq!(
             e["panels"][panel].as_array().unwrap().len(),
             count,
@@ -215,6 +215,35 @@ fn state_space_designs_poles_figures_and_save() {
         );
     }
     assert_eq!(e["file_name"], "<initials>sst.m");
+    // The Bode panels are the loop broken at the plant input, with the headline's PM and Ms.
+    let bode = |e: &serde_json::Value| e["panels"]["bode"].to_string();
+    let shown = bode(&e);
+    let number = servolab_report::format::number;
+    let pm = e["headline"]["phase_margin_deg"].as_f64().unwrap();
+    let ms = e["headline"]["sensitivity_peak"].as_f64().unwrap();
+    for text in [
+        "loop broken at the plant input".to_string(),
+        format!("PM {}°", number(pm, 3)),
+        format!("(Ms {})", number(ms, 3)),
+    ] {
+        assert!(shown.contains(&text), "no {text} in the Bode panels");
+    }
+    // Another ωn: another loop, another Bode diagram.
+    let faster = spec.replace(r#""wn_rad_s":12"#, r#""wn_rad_s":16"#);
+    let body =
+        format!(r#"{{"seq":6,"spec":{faster},"rig":{{"enabled":false,"vary":0,"seed":0}}}}"#);
+    let (status, other) = post_json(port, "/api/ss/evaluate", &body);
+    assert_eq!(status, 200, "{other}");
+    assert_eq!(other["panels"]["bode"].as_array().unwrap().len(), 2);
+    assert_ne!(
+        bode(&other),
+        shown,
+        "the Bode panels did not change with ωn"
+    );
+    assert_ne!(
+        other["headline"]["phase_margin_deg"],
+        e["headline"]["phase_margin_deg"]
+    );
 
     let dir = tempfile::tempdir().unwrap();
     let folder = serde_json::to_string(dir.path().to_str().unwrap()).unwrap();
@@ -239,7 +268,7 @@ fn state_space_designs_poles_figures_and_save() {
         r#"{"kind":"damping_frequency","zeta":0.7,"wn_rad_s":12}"#,
         r#"{"kind":"damping_frequency","zeta":0.7,"wn_rad_s":12},{"kind":"s_plane","re":-30,"im":0}"#,
     );
-    let body = format!(r#"{{"seq":6,"spec":{three},"rig":{{"enabled":false,"vary":0,"seed":0}}}}"#);
+    let body = format!(r#"{{"seq":7,"spec":{three},"rig":{{"enabled":false,"vary":0,"seed":0}}}}"#);
     let (status, refused) = post_json(port, "/api/ss/evaluate", &body);
     assert_eq!(status, 422, "{refused}");
     assert!(

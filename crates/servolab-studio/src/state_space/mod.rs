@@ -256,6 +256,9 @@ pub struct StateSpaceRequest {
 pub struct StateSpacePanels {
     /// The z-plane: the unit disk and near z = 1.
     pub poles: Vec<String>,
+    /// The Bode diagram of the loop broken at the plant input (|L| and |T|, ∠L); empty when
+    /// that loop could not be formed (its margins are then absent from the headline too).
+    pub bode: Vec<String>,
     /// The unit step on the model.
     pub step: Vec<String>,
     /// Tracking, error and command.
@@ -345,6 +348,14 @@ pub struct StateSpaceSaved {
 fn draw(f: &servolab_report::single::Figure) -> ApiResult<Vec<String>> {
     f.render_panels()
         .map_err(|e| ApiError::bad(format!("cannot draw a panel: {e}")))
+}
+
+/// The Bode panels of the loop broken at the plant input, none without that loop.
+fn draw_bode(a: &StateSpaceAnalysis) -> ApiResult<Vec<String>> {
+    match a.bode_figure().map_err(|e| ApiError::design(&e))? {
+        Some(f) => draw(&f),
+        None => Ok(Vec::new()),
+    }
 }
 
 impl Context {
@@ -442,10 +453,22 @@ fn answer(
     a: StateSpaceAnalysis,
     rig: String,
 ) -> ApiResult<StateSpaceEvaluation> {
+    // The Bode diagram (its data, margins and two panels) is drawn on a second thread
+    // meanwhile, as Part I draws its root locus.
+    let (bode, others) = std::thread::scope(|scope| {
+        let bode = scope.spawn(|| draw_bode(&a));
+        let others = [a.pole_figure(), a.step_figure(), a.run_figure()].map(|f| draw(&f));
+        let bode = bode
+            .join()
+            .unwrap_or_else(|_| Err(ApiError::bad("drawing the Bode diagram failed (a bug)")));
+        (bode, others)
+    });
+    let [poles, step, run] = others;
     let panels = StateSpacePanels {
-        poles: draw(&a.pole_figure())?,
-        step: draw(&a.step_figure())?,
-        run: draw(&a.run_figure())?,
+        poles: poles?,
+        bode: bode?,
+        step: step?,
+        run: run?,
     };
     let o = &a.outcome;
     let rig = match &o.lab {
