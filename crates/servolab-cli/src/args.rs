@@ -71,7 +71,8 @@ pub enum Command {
     /// The interactive designer in the browser (127.0.0.1 only): drag the controller's zeros and
     /// poles on the root locus, set the gain, and see every panel and figure on the model and on
     /// the virtual rig at once; save the lab's .m and the design JSON. Part II: a state-space
-    /// design (pole placement or LQR, estimator, integral action, feed-forward), its poles and
+    /// design (pole placement or LQR, estimator, integral action, feed-forward), its poles, the
+    /// Bode diagram of the loop broken at the plant input with its margins and Ms, and its
     /// panels on the model and the rig, saved as <initials>ss….m.
     Studio(crate::commands::studio::StudioArgs),
 }

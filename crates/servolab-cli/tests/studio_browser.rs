@@ -8,8 +8,9 @@
 //! made by hand.
 //!
 //! Part II: the page loads the run's state-space design with trajectory feed-forward with the
-//! figures `servolab run` wrote for it in `summary.json` (predicted and on the rig), the
-//! controller's ωn is changed, the figures and panels change, the design is saved as its lab
+//! figures `servolab run` wrote for it in `summary.json` (predicted and on the rig) and the Bode
+//! diagram of its loop broken at the plant input with the headline's PM, the controller's ωn is
+//! changed, the figures and panels (Bode's included) change, the design is saved as its lab
 //! file and `servolab lab evaluate` of that file reproduces the figures shown.
 //!
 //! The drag's latency is measured in `studio_latency.rs`, a test binary of its own, so that
@@ -215,6 +216,17 @@ fn studio_part_two_state_space_in_headless_chromium() {
             .unwrap()
             .contains("poles near z = 1")
     );
+    // The Bode diagram of the loop broken at the plant input, shown in Part II with the
+    // headline's PM on its phase-margin guide.
+    let ss_bode = before["ss_bode"].as_str().unwrap();
+    let pm = servolab_report::format::number(before["pm"].as_f64().unwrap(), 3);
+    assert!(
+        before["ss_bode_shown"] == true
+            && ss_bode.contains("loop broken at the plant input")
+            && ss_bode.contains(&format!("PM {pm}°")),
+        "the Part II Bode panel: shown {}, PM {pm}",
+        before["ss_bode_shown"]
+    );
     let estimator_poles = page.eval("studio.ss.last.estimator_poles.length");
     assert_eq!(
         estimator_poles, 4,
@@ -239,7 +251,15 @@ fn studio_part_two_state_space_in_headless_chromium() {
             .unwrap(),
         wn + 3.0
     );
-    for key in ["rms_model", "rms_rig", "poles", "step", "run", "table"] {
+    for key in [
+        "rms_model",
+        "rms_rig",
+        "poles",
+        "ss_bode",
+        "step",
+        "run",
+        "table",
+    ] {
         assert_ne!(before[key], after[key], "{key} did not change");
     }
 

@@ -92,6 +92,8 @@ pub fn figures(page: &mut cdp::Browser) -> Value {
          return { rms_model: v('rms-model'), rms_rig: v('rms-rig'), gm: v('gm'), pm: v('pm'), \
          locus: document.getElementById('root-locus').innerHTML.length, \
          poles: document.getElementById('ss-poles').innerHTML, \
+         ss_bode: document.getElementById('ss-bode').innerHTML, \
+         ss_bode_shown: !document.getElementById('ss-bode').hidden, \
          bode: document.getElementById('bode').innerHTML, run: document.getElementById('run').innerHTML, \
          step: document.getElementById('step').innerHTML, controller: studio.controller, \
          spec: studio.ss.spec, table: document.getElementById('table').innerText }; })()",
