@@ -78,8 +78,8 @@ fn refuse_input(path: &Path, flag: &str, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
-/// Points of the Bode figure of `margins` (those of the report's Bode figures).
-pub const BODE_POINTS: usize = 400;
+/// Points of the Bode figure of `margins`: those of the report's Bode figures.
+pub use servolab::design::evaluate::BODE_POINTS;
 
 /// The input files named by the controller arguments.
 pub fn controller_inputs(controller: &ControllerArgs) -> Vec<&Path> {
