@@ -23,22 +23,23 @@ It fits, in `docs/domain.md`'s sign convention over the rows k = first .. N-1, w
 with s = y (free, order n, n input terms) or s = dy (integrator imposed, n-1 denominator terms,
 n input terms); first = n (and at least 2 for the Coulomb term). It also refines the order-2
 imposed structures by output error with scipy.optimize.least_squares (Levenberg-Marquardt,
-tolerances 1e-15) from the lstsq estimate, with the friction at the input, through B(z), in
+tolerances 1e-15, the exact Jacobian by the sensitivity recursion) from the lstsq estimate, with the friction at the input, through B(z), in
 volts (servolab's output error): the free-run simulation of
 
     s(k) = sum a_i s(k-i) + sum b_j (u(k-j) + f w(k-j))
 
 from the measured first samples, the position the running sum of the simulated dy from
 y(first - 1), started from f = c / (b_1 + ... + b_n). w(m) is the friction input held over the
-interval (m, m+1): 1 (offset), or sigma(m+1), the sign of the simulated velocity over that
-interval (Coulomb; the measured sign before the simulation starts). sigma(k) reaches s(k)
-through b_1, so it is solved for: with p = v + f (b_2 w(k-2) + ... + b_n w(k-n)), v the
-simulated dy(k) without friction, sigma(k) = +1 if p + f b_1 is above the dead band, -1 if
-p - f b_1 is below minus the dead band, 0 if neither (rest), and sgn(p + f b_1 sigma(k-1)) if
-both (a friction that pushes, f b_1 > 0). The Coulomb criterion jumps where a sign changes, so its
-optimum is a point of a piecewise-smooth surface: the fixture also records the sum of squared
-simulation errors ("sse") at scipy's optimum, which servolab's simulation must reproduce at
-those parameters.
+interval (m, m+1), fixed before the fit from the measured output: 1 (offset), or (Coulomb) the
+sign, with the dead band, of the measured velocity averaged over one beam-mode period
+(25 / 7.5 = 10/3 sample intervals) centred on the interval (m, m+1):
+
+    vbar(j) = (dy(j-1) + dy(j) + dy(j+1) + (dy(j-2) + dy(j+2)) / 6) / (10/3),   j = m + 1,
+
+the plain dy(j) where the window runs off the record (j < 3 or j + 2 > N - 1), w(N-1) = 0. The
+fixture records this column ("coulomb_input" of the reversing set), which servolab's
+`coulomb_input` must reproduce, and the sum of squared simulation errors ("sse") at scipy's
+optimum. With w fixed the criterion is smooth in (a, b, f).
 
 Run from the repository root:  python3 tools/oracles/friction_oracle.py
 Writes:                        crates/servolab/tests/fixtures/friction_oracle.json
@@ -124,11 +125,24 @@ def sign(dy):
     return 0.0 if abs(dy) <= DEAD_BAND else float(np.sign(dy))
 
 
+MODE_PERIOD = 25.0 / 7.5
+
+
 def friction_input(y, term):
-    """w(m) for m = 0 .. N-1 from the measured output: 1, or sigma(m+1) (w(N-1) = 0)."""
+    """w(m) for m = 0 .. N-1 from the measured output: 1, or the mode-period mean sign (w(N-1) = 0)."""
     if term == "offset":
         return np.ones(len(y))
-    return np.array([sign(y[m + 1] - y[m]) for m in range(len(y) - 1)] + [0.0])
+    n = len(y)
+    dy = np.diff(y, prepend=y[0])
+    edge = (MODE_PERIOD - 3.0) / 2.0
+    w = np.zeros(n)
+    for m in range(n - 1):
+        j = m + 1
+        if j < 3 or j + 2 >= n:
+            w[m] = sign(dy[j])
+        else:
+            w[m] = sign((dy[j - 1] + dy[j] + dy[j + 1] + edge * (dy[j - 2] + dy[j + 2])) / MODE_PERIOD)
+    return w
 
 
 def oe_residuals(theta, u, y, n, first, term):
@@ -136,31 +150,47 @@ def oe_residuals(theta, u, y, n, first, term):
     a, b, f = theta[:na], theta[na:na + n], theta[-1]
     dy = np.diff(y, prepend=y[0])
     s = dy.copy()
-    w = friction_input(y, term)
+    uw = u + f * friction_input(y, term)
     out = []
     y_hat = y[first - 1]
     for k in range(first, len(y)):
-        v = sum(a[i] * s[k - 1 - i] for i in range(na)) + sum(b[j] * u[k - 1 - j] for j in range(n))
-        if term == "coulomb":
-            # sigma(k) = w(k-1): predicted with the previous interval's friction through b_1.
-            p = v + f * sum(b[j] * w[k - 1 - j] for j in range(1, n))
-            forward, backward = sign(p + f * b[0]) > 0, sign(p - f * b[0]) < 0
-            if forward and backward:
-                w[k - 1] = sign(p + f * b[0] * w[k - 2])
-            else:
-                w[k - 1] = 1.0 if forward else (-1.0 if backward else 0.0)
-        v += f * sum(b[j] * w[k - 1 - j] for j in range(n))
+        v = sum(a[i] * s[k - 1 - i] for i in range(na)) + sum(b[j] * uw[k - 1 - j] for j in range(n))
         s[k] = v
         y_hat += v
         out.append(y[k] - y_hat)
     return np.array(out)
 
 
+def oe_jacobian(theta, u, y, n, first, term):
+    """d(residual)/d(theta), exact: the sensitivity recursion of s, summed for y_hat, negated."""
+    na = n - 1
+    a, b, f = theta[:na], theta[na:na + n], theta[-1]
+    w = friction_input(y, term)
+    uw = u + f * w
+    s = np.diff(y, prepend=y[0])
+    d = len(theta)
+    sens = np.zeros((len(y), d))
+    jac = []
+    total = np.zeros(d)
+    for k in range(first, len(y)):
+        phi = [s[k - 1 - i] for i in range(na)] + [uw[k - 1 - j] for j in range(n)]
+        phi.append(sum(b[j] * w[k - 1 - j] for j in range(n)))
+        g = np.array(phi)
+        for i in range(na):
+            if k - 1 - i >= first:
+                g = g + a[i] * sens[k - 1 - i]
+        sens[k] = g
+        s[k] = sum(a[i] * s[k - 1 - i] for i in range(na)) + sum(b[j] * uw[k - 1 - j] for j in range(n))
+        total = total + g
+        jac.append(-total)
+    return np.array(jac)
+
+
 def oe_imposed(u, y, n, term, start):
     _, _, _, first, _ = regression(u, y, "imposed", n, term)
     result = optimize.least_squares(
-        oe_residuals, start, args=(u, y, n, first, term), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15,
-        max_nfev=20000
+        oe_residuals, start, jac=oe_jacobian, args=(u, y, n, first, term), method="lm", xtol=1e-15,
+        ftol=1e-15, gtol=1e-15, max_nfev=20000
     )
     return result.x
 
@@ -186,7 +216,8 @@ def main():
         "source": "tools/oracles/friction_oracle.py",
         "sample_time_s": T,
         "tool_versions": {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__},
-        "sets": {k: {"input_v": v[0].tolist(), "output_counts": v[1].tolist()} for k, v in sets.items()},
+        "sets": {k: {"input_v": v[0].tolist(), "output_counts": v[1].tolist(),
+                     "coulomb_input": friction_input(v[1], "coulomb").tolist()} for k, v in sets.items()},
         "fits": fits,
     }
     OUT.write_text(json.dumps(fixture, indent=1) + "\n")

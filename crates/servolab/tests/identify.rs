@@ -281,9 +281,10 @@ fn validating_a_biproper_plant_is_an_error() {
 }
 
 /// Rig-like data (integrator, 2.5 s lag, 7.5 Hz mode, Coulomb friction, integer counts): for
-/// three seeds the velocity reverses (a Coulomb term), no model passes the physical checks (most
-/// miss the step check; said so), the best-scoring one has a pole within 0.01 of z = 1 (0.011 at
-/// seed 3), and the order-4 imposed model finds the mode. Run with `--nocapture` to see the tables.
+/// three seeds the velocity reverses (a Coulomb term), most models miss the step check (said
+/// so), at seeds 2 and 3 none passes every physical check, at seed 1 exactly one does and the
+/// rule recommends it; the recommended model has a pole within 0.01 of z = 1, and the order-4
+/// imposed model finds the mode. Run with `--nocapture` to see the tables.
 #[test]
 fn rig_like_data_recommends_a_model_with_the_integrator() {
     for seed in 1..=3 {
@@ -309,16 +310,28 @@ fn rig_like_data_recommends_a_model_with_the_integrator() {
                 }
             );
         }
-        // These ±1 V zero-mean records stick and slip all the time (floor encoder): no linear
-        // model, with or without its Coulomb term, passes every physical check (most miss the
-        // 1.5 V step's final velocity by more than 5 %), so the rule says no model makes
-        // physical sense, and why, per model.
+        // These ±1 V zero-mean records stick and slip all the time (floor encoder): most
+        // linear models, with or without their Coulomb term, miss the 1.5 V step's final
+        // velocity by more than 5 %. At seeds 2 and 3 none passes every physical check, so the
+        // rule says no model makes physical sense, and why, per model. At seed 1 one model
+        // (oe2c) passes since output error's Coulomb sign comes from the measured velocity over
+        // one beam-mode period (with the simulated sign none did), and the rule recommends it.
         assert_eq!(id.friction.term, servolab::identify::FrictionTerm::Coulomb);
+        let sensible = id
+            .models
+            .iter()
+            .filter(|m| m.physical.reasons.is_empty())
+            .count();
+        let (basis, count) = if seed == 1 {
+            (RecommendationBasis::Rule, 1)
+        } else {
+            (RecommendationBasis::NoSensibleModel, 0)
+        };
         assert_eq!(
-            id.recommendation.basis,
-            RecommendationBasis::NoSensibleModel
+            (id.recommendation.basis, sensible),
+            (basis, count),
+            "seed {seed}"
         );
-        assert!(id.models.iter().all(|m| !m.physical.reasons.is_empty()));
         let step_misses = id
             .models
             .iter()
@@ -330,17 +343,15 @@ fn rig_like_data_recommends_a_model_with_the_integrator() {
             })
             .count();
         assert!(2 * step_misses > id.models.len(), "{step_misses}");
-        // The fallback (best score, nothing sensible) integrates at seeds 1 and 2; at seed 3 it
-        // is a free model whose slowest pole is 0.9896 (since output error takes the Coulomb
-        // sign from the simulated velocity), which the rule's integrator check rejects anyway.
+        // The recommendation integrates at every seed (the fallback, best score with nothing
+        // sensible, at seeds 2 and 3; measured: within 3e-4 of z = 1 at all three).
         let chosen = id.recommended();
         let nearest = chosen
             .poles_z
             .iter()
             .map(|p| (p - 1.0).norm())
             .fold(f64::INFINITY, f64::min);
-        let limit = if seed == 3 { 0.011 } else { 0.01 };
-        assert!(nearest < limit, "seed {seed}: {:?}", chosen.poles_z);
+        assert!(nearest < 0.01, "seed {seed}: {:?}", chosen.poles_z);
         let arx4i = id.model("arx4ic").unwrap();
         let mode = arx4i.reading.modes.first().expect("a mode");
         assert!((mode.natural_frequency_hz - 7.5).abs() < 0.25, "{mode:?}");

@@ -8,12 +8,13 @@
 //! from the ZOH of G1 with a −0.15 V input offset (one-way rotation) and with −0.15 sgn(velocity)
 //! V (reversing), noise and integer rounding. ARX (friction in the equation): numpy `lstsq`
 //! (LAPACK gelsd), tolerance 1e-9 relative per coefficient. OE (friction at the input, through
-//! B, in volts), offset and Coulomb: see [`output_error_matches`].
+//! B, in volts), offset and Coulomb: see [`output_error_matches`]; the Coulomb input column of
+//! the fits (the mode-period mean sign of the measured velocity) must equal the oracle's.
 
 use rayon::prelude::*;
 use serde::Deserialize;
 use servolab::identify::FittedModel;
-use servolab::identify::validate::{Simulated, lag_form, simulate_input_friction};
+use servolab::identify::input_friction::coulomb_input;
 use servolab::identify::{
     Feedback, FrictionTerm, Identification, IdentifyOptions, ImposedInputTerms, Method,
     ModelStructure, OeOptions, Segment, fit_arx, identify, refine_output_error,
@@ -23,12 +24,13 @@ use servolab::lab::experiment::{
     run_lab_experiments_of,
 };
 use servolab::lab::rig::{DryFriction, RigParameters};
-use servolab::lti::TransferFunction;
 
 #[derive(Deserialize)]
 struct Set {
     input_v: Vec<f64>,
     output_counts: Vec<f64>,
+    /// The oracle's Coulomb input w(m) of output error's fits.
+    coulomb_input: Vec<f64>,
 }
 
 #[derive(Deserialize)]
@@ -77,6 +79,9 @@ fn offset_and_coulomb_fits_match_numpy_and_scipy() {
     let text = include_str!("fixtures/friction_oracle.json");
     let fixture: Fixture = serde_json::from_str(text).unwrap();
     let t = fixture.sample_time_s;
+    for set in [&fixture.sets.one_way, &fixture.sets.reversing] {
+        assert_eq!(coulomb_input(&set.output_counts), set.coulomb_input);
+    }
     for fit in &fixture.fits {
         let set = match fit.data.as_str() {
             "one_way" => &fixture.sets.one_way,
@@ -99,7 +104,7 @@ fn offset_and_coulomb_fits_match_numpy_and_scipy() {
         .with_friction(term);
         let arx = fit_arx(&[segment], &structure, t).unwrap();
         if fit.method == "oe" {
-            output_error_matches(fit, term, &segment, &arx, t);
+            output_error_matches(fit, &segment, &arx, t);
             continue;
         }
         let what = format!("arx {} on {}", structure.label(arx.method), fit.data);
@@ -114,74 +119,55 @@ fn offset_and_coulomb_fits_match_numpy_and_scipy() {
     }
 }
 
-/// Output error with the friction at the input (f in volts; a Coulomb sign from the simulated
-/// velocity) against scipy's `least_squares` (LM, tolerances 1e-15), three ways:
+/// Output error with the friction at the input (f in volts; a Coulomb sign from the measured
+/// velocity over one mode period, fixed before the fit) against scipy's `least_squares` (LM,
+/// tolerances 1e-15), three ways:
 ///
-/// 1. servolab's simulation at scipy's optimum gives scipy's squared error to 1e-9 (the same
-///    recursion, computed independently);
+/// 1. servolab's output-error criterion at scipy's optimum (a refinement of no iterations)
+///    gives scipy's squared error to 1e-9 (the same recursion on u + f·w, computed
+///    independently);
 /// 2. servolab's refinement started at scipy's optimum stays there: every parameter within 1e-9
-///    relative for the offset (a smooth criterion: scipy's point is servolab's optimum too),
-///    1e-5 for the Coulomb term (measured 3.6e-6: the criterion jumps where a sign changes, and
-///    the two stop at neighbouring points of the piecewise-smooth surface);
-/// 3. from the ARX start: the offset structure reaches scipy's parameters to 1e-5 relative
-///    (both stop on a relative cost change, so parameters agree to about the square root of the
-///    cost tolerance; measured ~1e-7), the Coulomb structure's cost is within 2 % of scipy's.
-fn output_error_matches(
-    fit: &Fit,
-    term: FrictionTerm,
-    segment: &Segment<'_>,
-    arx: &FittedModel,
-    t: f64,
-) {
-    let (u, y) = (segment.input_v, segment.output_counts);
-    let (a1, f) = (fit.a[0], fit.f.unwrap());
+///    relative (with w fixed the criterion is smooth: scipy's point is servolab's optimum too;
+///    measured 4e-14 offset, 5e-13 Coulomb);
+/// 3. from the ARX start both structures reach scipy's parameters to 1e-7 relative (both stop
+///    on a relative cost change, so parameters agree to about the square root of the cost
+///    tolerance 1e-14; measured 2e-12 offset, 4.2e-9 Coulomb).
+fn output_error_matches(fit: &Fit, segment: &Segment<'_>, arx: &FittedModel, t: f64) {
     let what = format!(
         "oe {} on {}",
         arx.structure.label(Method::OutputError),
         fit.data
     );
-    // The imposed order 2: (1 − z⁻¹)(1 − a'1 z⁻¹) = 1 − (1 + a'1) z⁻¹ + a'1 z⁻².
-    let plant = TransferFunction::from_arx(&[1.0 + a1, -a1], &fit.b, t).unwrap();
-    let form = lag_form(&plant).unwrap();
-    let first = 2;
-    let sim = simulate_input_friction(&form, y, u, (term, f, y), first, Simulated::Position);
-    let sse: f64 = (first..y.len()).map(|k| (y[k] - sim[k]).powi(2)).sum();
+    let f = fit.f.unwrap();
+    let mut at_scipy = arx.clone();
+    at_scipy.a = fit.a.clone();
+    at_scipy.b = fit.b.clone();
+    at_scipy.friction.as_mut().unwrap().equivalent_input_v = f;
+    let evaluate = OeOptions {
+        max_iterations: 0,
+        relative_tolerance: 0.0,
+    };
+    let at = refine_output_error(&[*segment], &at_scipy, t, &evaluate).unwrap();
+    let sse = at.criteria.loss * at.criteria.rows as f64;
     let oracle = fit.sse.unwrap();
     assert!(
         (sse / oracle - 1.0).abs() < 1e-9,
-        "{what}: simulation at scipy's optimum: servolab {sse}, scipy {oracle}"
+        "{what}: criterion at scipy's optimum: servolab {sse}, scipy {oracle}"
     );
     let options = OeOptions {
         max_iterations: 500,
         relative_tolerance: 1e-14,
     };
-    let mut at_scipy = arx.clone();
-    at_scipy.a = fit.a.clone();
-    at_scipy.b = fit.b.clone();
-    at_scipy.friction.as_mut().unwrap().equivalent_input_v = f;
     let stays = refine_output_error(&[*segment], &at_scipy, t, &options).unwrap();
     let scipy: Vec<f64> = fit.a.iter().chain(&fit.b).copied().chain([f]).collect();
-    let stay_tolerance = match term {
-        FrictionTerm::Offset => 1e-9,
-        _ => 1e-5,
-    };
     agree(
         &format!("{what} from scipy's optimum"),
         &stays.parameters(),
         &scipy,
-        stay_tolerance,
+        1e-9,
     );
     let ours = refine_output_error(&[*segment], arx, t, &options).unwrap();
-    match term {
-        FrictionTerm::Offset => agree(&what, &ours.parameters(), &scipy, 1e-5),
-        _ => {
-            let ours_sse = ours.criteria.loss * ours.criteria.rows as f64;
-            assert!(
-                ours_sse <= 1.02 * oracle,
-                "{what}: servolab's optimum {ours_sse}, scipy's {oracle}"
-            );
-        }
-    }
+    agree(&what, &ours.parameters(), &scipy, 1e-7);
 }
 
 /// The rig's true velocity gain K of K/(s(s + p)): Ka·Kt/J · 4000/2π (the rig file).
@@ -255,20 +241,21 @@ fn check_acceptance(kind: ExperimentKind, rig: &RigParameters, k_tolerance: f64)
 /// Acceptance of the friction issue on the default rig, seed 0, for every experiment kind
 /// ([`check_acceptance`], and the Coulomb level within 15 %). Closed-loop data by the indirect
 /// method; K read +2.46 % there while the friction term sat beside B(z) (−0.18 % with the mode
-/// off, −0.02 % with the dry friction off), −0.15 % with it at the input, through B(z).
-/// The zero-mean experiment is held to 1.5 %, not the acceptance's 1 %: it reads −1.12 % with
-/// the friction at the input (+0.16 % beside B). Measured cause: the Coulomb sign comes from the
-/// simulated angle's velocity, which rings with the beam mode, while the rig's friction follows
-/// the motor's velocity (−0.21 % with the mode off, +0.01 % with the dry friction off).
+/// off, −0.02 % with the dry friction off), −0.15 % with it at the input, through B(z), and the
+/// Coulomb sign of the simulated velocity. The zero-mean experiment read −1.12 % with that sign
+/// (it rang with the beam mode, while the rig's friction follows the motor's velocity); with the
+/// fits' sign from the measured velocity averaged over one mode period
+/// ([`servolab::identify::input_friction`]) it reads −0.21 %, the closed loop −0.78 % (p −1.72 %),
+/// the brief's +0.02 % (measured; every row in `docs/identification-sweep.md`).
 #[test]
 fn default_rig_reads_back_k_p_coulomb_and_the_mode() {
     let rig = RigParameters::default();
-    for (kind, k_tolerance) in [
-        (ExperimentKind::Brief, 0.01),
-        (ExperimentKind::ZeroMean, 0.015),
-        (ExperimentKind::ClosedLoop, 0.01),
+    for kind in [
+        ExperimentKind::Brief,
+        ExperimentKind::ZeroMean,
+        ExperimentKind::ClosedLoop,
     ] {
-        let id = check_acceptance(kind, &rig, k_tolerance);
+        let id = check_acceptance(kind, &rig, 0.01);
         let coulomb = id.friction.coulomb_v.unwrap();
         assert!(
             (coulomb / true_coulomb_v(&rig) - 1.0).abs() < 0.15,
@@ -332,25 +319,24 @@ fn friction_free_data_give_a_zero_offset_within_its_uncertainty() {
 }
 
 /// Acceptance: vary = 0.2, seeds 1–10, every experiment kind: no real zero above 1; K within
-/// 3 % of the varied rig's (measured, worst: brief +1.28 % at seed 1, closed loop +0.59 % at
-/// seed 8). The zero-mean experiment is held to 3.5 %, not 3 %: seed 2 recommends an oe6c at
-/// +3.08 % (the mode-driven Coulomb sign of [`default_rig_reads_back_k_p_coulomb_and_the_mode`];
-/// its other seeds are within 1.4 %). Zero-mean seeds with no model passing every check use the
-/// rule's fallback, the best model usable for a design.
+/// 3 % of the varied rig's (measured, worst: brief +1.28 % at seed 1, zero-mean +2.17 % at
+/// seed 4, closed loop −1.27 % at seed 2). Before the fits' Coulomb sign came from the measured
+/// velocity over one mode period, zero-mean seed 2 recommended an oe6c at +3.08 %.
 #[test]
 fn varied_rigs_read_back_their_own_velocity_gain() {
     let kinds = [
-        (ExperimentKind::Brief, 0.03),
-        (ExperimentKind::ZeroMean, 0.035),
-        (ExperimentKind::ClosedLoop, 0.03),
+        ExperimentKind::Brief,
+        ExperimentKind::ZeroMean,
+        ExperimentKind::ClosedLoop,
     ];
-    let cases: Vec<(ExperimentKind, f64, u64)> = kinds
+    let tolerance = 0.03;
+    let cases: Vec<(ExperimentKind, u64)> = kinds
         .iter()
-        .flat_map(|&(kind, tolerance)| (1..=10).map(move |seed| (kind, tolerance, seed)))
+        .flat_map(|&kind| (1..=10).map(move |seed| (kind, seed)))
         .collect();
     let failures: Vec<String> = cases
         .par_iter()
-        .filter_map(|&(kind, tolerance, seed)| {
+        .filter_map(|&(kind, seed)| {
             let rig = RigParameters::default().vary(0.2, seed).unwrap();
             let id = identify_kind(kind, &rig, seed);
             let what = format!("{kind:?} seed {seed} ({})", id.recommendation.label);

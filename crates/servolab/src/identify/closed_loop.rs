@@ -29,8 +29,8 @@
 //! identification" with the controller known) gives G with the structure's order, where
 //! dividing an identified closed loop T(z) by the controller would raise the order. The
 //! friction term is that of open-loop output error: at the plant's input, through B(z), in
-//! volts (an offset, or a Coulomb term with the sign of the simulated velocity;
-//! [`mod@crate::identify::input_friction`]).
+//! volts (an offset, or a Coulomb term with the sign of the measured velocity over one beam-mode
+//! period, fixed before the fit; [`mod@crate::identify::input_friction`]).
 //!
 //! ```
 //! use servolab::controller::Controller;
@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, DifferenceEquation};
 use crate::error::{Error, Result};
-use crate::identify::input_friction::FrictionInput;
+use crate::identify::input_friction::{CoulombSign, FrictionInput};
 use crate::identify::model::{FittedModel, regressed_signal};
 use crate::identify::oe::{OeOptions, SimulationError, minimize_simulation_error};
 use crate::identify::structure::{ModelStructure, Segment, Variant};
@@ -223,7 +223,11 @@ impl<'a> LoopProblem<'a> {
                 signal: regressed_signal(segment.output_counts, structure.variant),
                 test,
                 measured_v: run_controller(&controller, &error),
-                friction: FrictionInput::new(structure.friction, segment.output_counts),
+                friction: FrictionInput::new(
+                    structure.friction,
+                    segment.output_counts,
+                    CoulombSign::Measured,
+                ),
             });
         }
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();
@@ -427,7 +431,7 @@ mod tests {
             signal: vec![0.0; r.len()],
             test: r.to_vec(),
             measured_v: vec![0.0; r.len()],
-            friction: FrictionInput::new(structure.friction, &seg_y),
+            friction: FrictionInput::new(structure.friction, &seg_y, CoulombSign::Measured),
         };
         let problem = LoopProblem {
             segments: Vec::new(),

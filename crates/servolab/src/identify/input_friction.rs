@@ -9,51 +9,140 @@
 //! - [`FrictionTerm::Offset`]: w(m) = 1; f = −Fc for forward rotation (the constant torque of
 //!   one-way rotation). For a constant, B(q)·f = B(1)·f, so this is the equation constant
 //!   c = B(1)·f of the ARX form exactly: the same model, read in volts without a division;
-//! - [`FrictionTerm::Coulomb`]: w(m) = σ(m + 1), the sign of the **simulated** velocity over the
-//!   interval (m, m + 1) the input u(m) is held for, with the rest dead band
-//!   ([`crate::identify::REST_DEAD_BAND_COUNTS`]); f = −Fc. Before the simulation starts the
-//!   measured velocity's sign is used. With an input delay of one sample the current interval's
-//!   sign σ(k) reaches ŷ(k) through b₁, so it is solved for: σ(k) = +1 when the velocity with
+//! - [`FrictionTerm::Coulomb`], **in the fits** (open and closed loop): w(m) = the sign of the
+//!   **measured** velocity over the interval (m, m + 1) the input u(m) is held for, averaged
+//!   over one period of the beam mode centred on that interval ([`coulomb_input`]), with the
+//!   rest dead band ([`crate::identify::REST_DEAD_BAND_COUNTS`]) on the mean; f = −Fc. It is
+//!   fixed before the fit, so ŷ is linear in f for given (a, b), the criterion is smooth in the
+//!   parameters and the Jacobian exact;
+//! - [`FrictionTerm::Coulomb`], **in validation's free-run simulations**: w(m) = σ(m + 1), the
+//!   sign of the **simulated** velocity over (m, m + 1), solved per interval (before the
+//!   simulation starts the measured sign is used). With an input delay of one sample the
+//!   current interval's sign σ(k) reaches ŷ(k) through b₁, so: σ(k) = +1 when the velocity with
 //!   that friction, Δŷ(k) = v + b₁·f, is still above the dead band (v: every other term), −1
 //!   when v − b₁·f is below minus the dead band, and 0 (rest) when neither holds — friction
-//!   opposes motion, it does not reverse it (only a pushing f, b₁·f > 0 during the iterations,
-//!   allows both; then the previous interval's sign decides). The signs count as constant in
-//!   the Jacobian (they change only where the velocity crosses the dead band).
+//!   opposes motion, it does not reverse it (only a pushing f, b₁·f > 0, allows both; then the
+//!   previous interval's sign decides). A simulation must make its own friction oppose its own
+//!   motion: with the measured sign, an open-loop simulation of the closed-loop experiment that
+//!   drifts off the data is pushed on by friction in the data's direction (measured: every
+//!   closed-loop row then recommends an ARX model, K +18.5 … +41.3 % or no reading, with the
+//!   one-interval and with the mode-period sign alike).
+//!
+//! **Why the fits' sign is measured and averaged.** The rig's friction follows the motor's
+//! velocity; the encoder is on the motor shaft, but the structural mode (7.5 Hz, ζ = 0.03)
+//! acts on the measured angle, downstream of the motor (`docs/domain.md`). Both the measured
+//! Δy and the simulated Δŷ of a model carrying the mode ring with it, so near each reversal
+//! their sign flips with the ringing, not with the motor. The mean over one period of a
+//! sinusoid is zero, so the mean of Δy over one mode period, [`MODE_PERIOD_SAMPLES`] =
+//! 25/7.5 = 3.33 intervals (the interval itself and its neighbours whole, 1/6 of each next
+//! one), keeps the motor's velocity and drops the ringing (to 3 % of its amplitude at 7.5 Hz,
+//! 24 % at 6 Hz and 10 % at 9 Hz, the range of `vary = 0.2`). A window of whole intervals is
+//! either shorter (3: 13 % left at 7.5 Hz) or longer (5) than the period. Measured on the
+//! default rig, seed 0, zero-mean experiment (`crates/servolab/examples/identify_sweep.rs`,
+//! every row in `docs/identification-sweep.md`), the recommended model's K (validation's
+//! simulations keep the simulated sign in every row):
+//!
+//! | w in the fit | K | vary 0.2, seeds 1–10 | closed loop, seed 0 / seeds 1–10 |
+//! | --- | --- | --- | --- |
+//! | simulated sign (before) | −1.12 % (oe4ic) | −1.37 … +3.08 % | −0.15 % / −0.47 … +0.59 % |
+//! | measured Δy, one interval | −1.00 % | −2.77 … +1.60 % | −0.20 % (p −7.0 %) / −0.93 … +0.47 % |
+//! | mean over 3 intervals | −0.29 % | −1.16 … +0.80 %, a zero at 10.2 (seed 10) | −0.99 % (p −10.6 %) / −0.86 … +0.60 % |
+//! | mean over 5 intervals | +0.13 % | −3.80 (seed 3) … +0.76 % | −1.07 % (p −4.5 %) / −0.97 … +0.80 % |
+//! | 3-tap notch (1, 0.618, 1) at 7.5 Hz | −0.22 % | −1.28 … +1.07 %, a zero at 9.94 (seed 6) | −0.66 % (p +0.60 %) / −0.51 … +0.44 % |
+//! | mean over one mode period | **−0.21 %** (oe5ic) | **−0.78 … +2.17 %** | −0.78 % (p −1.72 %) / −1.27 … +0.21 % |
+//!
+//! With the mode off the zero-mean row reads +0.09 % (−0.21 % with the simulated sign), with
+//! the dry friction off +0.01 % either way. The closed-loop rows lose a little (−0.15 → −0.78 %
+//! at seed 0), all within the acceptance.
 //!
 //! In the ARX form (least squares) the friction stays a column of the equation, c·w(k) beside
 //! B(q)u ([`crate::identify::structure`]), because through B the column would be B(q)·w, bilinear
 //! in b and f; that fit is output error's start, with f₀ = c / B(1).
 //!
-//! Why it matters: with the term beside B(z) (c·w(k) in the equation, i.e. c/A(q)·w at the
-//! output) the friction skipped B's zeros. For the second order B(z) ≈ B(1)(1 + z⁻¹)/2, the
+//! Why the term goes through B: with it beside B(z) (c·w(k) in the equation, i.e. c/A(q)·w at
+//! the output) the friction skipped B's zeros. For the second order B(z) ≈ B(1)(1 + z⁻¹)/2, the
 //! Coulomb column's own two-sign mean, so little changed; for the order-4 model carrying the beam
 //! mode the two differ wherever the velocity reverses. Measured on the default rig, seed 0,
 //! closed-loop experiment: the recommended oe4ic read K +2.46 % (−0.18 % with the mode off,
-//! −0.02 % with the dry friction off) with the term beside B; through B the recommended oe3c
-//! reads −0.15 % (`crates/servolab/examples/identify_sweep.rs`; every row in
-//! `docs/identification-sweep.md`). The zero-mean experiment reads K −1.12 % through B (+0.16 %
-//! beside it): its Coulomb sign comes from the simulated angle, which rings with the mode, while
-//! the rig's friction follows the motor.
+//! −0.02 % with the dry friction off) with the term beside B; through B (and the simulated sign)
+//! the recommended oe3c read −0.15 %.
 
 use crate::identify::structure::{FrictionTerm, velocity_sign};
+
+/// The beam mode's period in sample intervals, 25 Hz / 7.5 Hz (`docs/domain.md`): the width of
+/// the window the fits' Coulomb sign averages the measured velocity over (module doc).
+pub const MODE_PERIOD_SAMPLES: f64 = 25.0 / 7.5;
+
+/// The fits' Coulomb input w(m), m = 0 … N−1, of a measured output (counts): the sign of the
+/// measured velocity averaged over one beam-mode period centred on the held interval (m, m + 1),
+/// with the rest dead band; the plain Δy(m + 1) where the window runs off the record;
+/// w(N − 1) = 0 (module doc).
+///
+/// ```
+/// use servolab::identify::input_friction::coulomb_input;
+/// // Forward at 5 counts a sample, with a 4-count ringing at 7.5 Hz (sampled at 25 Hz).
+/// let y: Vec<f64> = (0..16)
+///     .map(|k| 5.0 * k as f64 + 4.0 * (2.0 * std::f64::consts::PI * 0.3 * k as f64).sin())
+///     .collect();
+/// // The ringing alone reverses the measured velocity over (8, 9) ...
+/// assert!(y[9] - y[8] < -1.0);
+/// // ... but not its mean over one mode period: w(8) (the interval (8, 9)) stays +1.
+/// let w = coulomb_input(&y);
+/// assert!(w[2..13].iter().all(|&s| s == 1.0));
+/// assert_eq!(w[15], 0.0);
+/// ```
+pub fn coulomb_input(output_counts: &[f64]) -> Vec<f64> {
+    let n = output_counts.len();
+    let dy = |j: usize| output_counts[j] - output_counts[j - 1];
+    // A box of MODE_PERIOD_SAMPLES intervals centred on interval j: j and its neighbours whole,
+    // the rest (1/6 of an interval) from each of j ± 2.
+    let edge = (MODE_PERIOD_SAMPLES - 3.0) / 2.0;
+    (0..n)
+        .map(|m| {
+            let j = m + 1;
+            if j >= n {
+                0.0
+            } else if j < 3 || j + 2 >= n {
+                velocity_sign(dy(j))
+            } else {
+                let whole = dy(j - 1) + dy(j) + dy(j + 1);
+                velocity_sign((whole + edge * (dy(j - 2) + dy(j + 2))) / MODE_PERIOD_SAMPLES)
+            }
+        })
+        .collect()
+}
+
+/// Where a Coulomb term's sign comes from (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum CoulombSign {
+    /// From the measured motion over one mode period, fixed before the fit ([`coulomb_input`]):
+    /// output error's fits, open and closed loop.
+    Measured,
+    /// From the simulated velocity, solved per interval as the simulation runs: the free-run
+    /// simulations of validation.
+    Simulated,
+}
 
 /// The friction input column w(m) of one segment as a simulation runs (module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct FrictionInput {
-    coulomb: bool,
-    /// w(m) for m = 0 … N−1: 1, or σ(m + 1) (measured until the simulation sets it; w(N−1) = 0).
+    /// A Coulomb term whose sign the simulation sets ([`CoulombSign::Simulated`]).
+    simulated: bool,
+    /// w(m) for m = 0 … N−1: 1, [`coulomb_input`], or σ(m + 1) (measured until the
+    /// simulation sets it; w(N−1) = 0).
     column: Vec<f64>,
 }
 
 impl FrictionInput {
-    /// The column for `term` on a segment with measured output `output` (counts); `None`
-    /// without a term.
-    pub(crate) fn new(term: FrictionTerm, output: &[f64]) -> Option<Self> {
+    /// The column for `term` on a segment with measured output `output` (counts), a Coulomb
+    /// sign from `sign`; `None` without a term.
+    pub(crate) fn new(term: FrictionTerm, output: &[f64], sign: CoulombSign) -> Option<Self> {
         let n = output.len();
-        let column = match term {
-            FrictionTerm::None => return None,
-            FrictionTerm::Offset => vec![1.0; n],
-            FrictionTerm::Coulomb => (0..n)
+        let column = match (term, sign) {
+            (FrictionTerm::None, _) => return None,
+            (FrictionTerm::Offset, _) => vec![1.0; n],
+            (FrictionTerm::Coulomb, CoulombSign::Measured) => coulomb_input(output),
+            (FrictionTerm::Coulomb, CoulombSign::Simulated) => (0..n)
                 .map(|m| {
                     output
                         .get(m + 1)
@@ -62,7 +151,7 @@ impl FrictionInput {
                 .collect(),
         };
         Some(FrictionInput {
-            coulomb: term == FrictionTerm::Coulomb,
+            simulated: term == FrictionTerm::Coulomb && sign == CoulombSign::Simulated,
             column,
         })
     }
@@ -73,9 +162,9 @@ impl FrictionInput {
     }
 
     /// φ_f(k) = Σⱼ bⱼ w(k − nk − j): the friction's path to s(k) per volt of f (the Jacobian's
-    /// column for f). For a Coulomb term with nk = 1 it first sets w(k − 1) = σ(k), solved
-    /// from `partial` (s(k) without the friction) as the module doc says; `velocity` turns a
-    /// value of s(k) into the simulated Δŷ(k).
+    /// column for f). For a simulated Coulomb sign with nk = 1 it first sets w(k − 1) = σ(k),
+    /// solved from `partial` (s(k) without the friction) as the module doc says; `velocity`
+    /// turns a value of s(k) into the simulated Δŷ(k).
     pub(crate) fn filtered(
         &mut self,
         k: usize,
@@ -85,13 +174,14 @@ impl FrictionInput {
         partial: f64,
         velocity: impl Fn(f64) -> f64,
     ) -> f64 {
+        let solve = self.simulated && input_delay == 1 && !b.is_empty();
         let known: f64 = b
             .iter()
             .enumerate()
-            .filter(|(j, _)| !self.coulomb || input_delay + j >= 2)
+            .filter(|(j, _)| !solve || *j >= 1)
             .map(|(j, bj)| bj * self.column[k - input_delay - j])
             .sum();
-        if !self.coulomb || input_delay != 1 || b.is_empty() {
+        if !solve {
             return known;
         }
         let previous = k.checked_sub(2).map_or(0.0, |m| self.column[m]);
@@ -109,10 +199,10 @@ impl FrictionInput {
         known + b[0] * sign
     }
 
-    /// Once s(k) is known: for a Coulomb term with nk ≥ 2, σ(k) = the sign of the simulated
-    /// velocity `velocity_k` = Δŷ(k) (with nk = 1 [`FrictionInput::filtered`] set it).
+    /// Once s(k) is known: for a simulated Coulomb sign with nk ≥ 2, σ(k) = the sign of the
+    /// simulated velocity `velocity_k` = Δŷ(k) (with nk = 1 [`FrictionInput::filtered`] set it).
     pub(crate) fn settle(&mut self, k: usize, input_delay: usize, velocity_k: f64) {
-        if self.coulomb && input_delay >= 2 && k >= 1 {
+        if self.simulated && input_delay >= 2 && k >= 1 {
             self.column[k - 1] = velocity_sign(velocity_k);
         }
     }
@@ -123,29 +213,42 @@ mod tests {
     use super::*;
 
     #[test]
-    fn offset_passes_through_the_dc_gain_and_coulomb_through_each_input_term() {
+    fn offset_passes_through_the_dc_gain_and_coulomb_through_each_input_term_fixed_or_solved() {
         let y = [0.0, 5.0, 10.0, 15.0, 20.0];
-        let mut offset = FrictionInput::new(FrictionTerm::Offset, &y).unwrap();
+        let mut offset =
+            FrictionInput::new(FrictionTerm::Offset, &y, CoulombSign::Measured).unwrap();
         let b = [2.0, 3.0];
         assert_eq!(offset.filtered(3, 1, &b, -0.1, 0.0, |x| x), 5.0);
-        let mut coulomb = FrictionInput::new(FrictionTerm::Coulomb, &y).unwrap();
+        let mut coulomb =
+            FrictionInput::new(FrictionTerm::Coulomb, &y, CoulombSign::Simulated).unwrap();
         // The simulated velocity at k = 3 turns negative: σ(3) = −1 through b1, σ(2) = +1 through b2.
         let phi = coulomb.filtered(3, 1, &b, -0.1, -4.0, |x| x);
         assert_eq!((phi, coulomb.at(2)), (-2.0 + 3.0, -1.0));
         // Friction of −0.1 V cannot reverse a forward partial of +4 counts: σ stays +1.
-        let mut forward = FrictionInput::new(FrictionTerm::Coulomb, &y).unwrap();
+        let mut forward =
+            FrictionInput::new(FrictionTerm::Coulomb, &y, CoulombSign::Simulated).unwrap();
         assert_eq!(forward.filtered(3, 1, &b, -0.1, 4.0, |x| x), 5.0);
         // Nor reverse a partial of 0.5 count: the interval is at rest, σ(3) = 0.
-        let mut rest = FrictionInput::new(FrictionTerm::Coulomb, &y).unwrap();
+        let mut rest =
+            FrictionInput::new(FrictionTerm::Coulomb, &y, CoulombSign::Simulated).unwrap();
         assert_eq!(
             (rest.filtered(3, 1, &b, -0.1, 0.5, |x| x), rest.at(2)),
             (3.0, 0.0)
         );
         // With a delay of two samples the sign is set after the value.
-        let mut delayed = FrictionInput::new(FrictionTerm::Coulomb, &y).unwrap();
+        let mut delayed =
+            FrictionInput::new(FrictionTerm::Coulomb, &y, CoulombSign::Simulated).unwrap();
         assert_eq!(delayed.filtered(3, 2, &b, -0.1, 0.0, |x| x), 5.0);
         delayed.settle(3, 2, -3.0);
         assert_eq!(delayed.at(2), -1.0);
-        assert!(FrictionInput::new(FrictionTerm::None, &y).is_none());
+        assert!(FrictionInput::new(FrictionTerm::None, &y, CoulombSign::Measured).is_none());
+        // The measured sign is fixed: every term is the column's, whatever the simulation does.
+        let mut fixed =
+            FrictionInput::new(FrictionTerm::Coulomb, &y, CoulombSign::Measured).unwrap();
+        assert_eq!(fixed.filtered(3, 1, &b, -0.1, -4.0, |x| x), 5.0);
+        fixed.settle(3, 1, -3.0);
+        fixed.settle(3, 2, -3.0);
+        assert_eq!(fixed.column, coulomb_input(&y));
+        assert_eq!(fixed.column, [1.0, 1.0, 1.0, 1.0, 0.0]);
     }
 }

@@ -12,9 +12,9 @@
 //! variant the recursion runs on Δy and ŷ is its running sum from the last measured sample.
 //!
 //! A friction term enters at the input, through B(z): the recursion runs on u + f·w with f in
-//! volts, a Coulomb term's w taking its sign from the simulated velocity
-//! ([`mod@crate::identify::input_friction`]), so the Jacobian treats the signs as constant (they
-//! change only where the velocity crosses the dead band). The ARX start's f is c / B(1).
+//! volts, a Coulomb term's w the sign of the measured velocity over one beam-mode period, fixed
+//! before the fit ([`mod@crate::identify::input_friction`]), so the criterion is smooth in the
+//! parameters. The ARX start's f is c / B(1).
 //!
 //! The Jacobian is exact: the sensitivity recursion ∂ŷ(k)/∂θ = φ(k) + Σ aᵢ ∂ŷ(k−i)/∂θ, with φ
 //! the simulated regressors (Ljung 1999, §10.2). Each step solves the damped problem
@@ -34,7 +34,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::identify::input_friction::FrictionInput;
+use crate::identify::input_friction::{CoulombSign, FrictionInput};
 use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement, regressed_signal};
 use crate::identify::structure::{Method, ModelStructure, Segment, Variant};
 
@@ -230,8 +230,7 @@ struct Problem<'a> {
     segments: &'a [Segment<'a>],
     structure: ModelStructure,
     signals: Vec<Vec<f64>>,
-    /// The friction input column w of each segment (from the measured output), if any; the
-    /// Coulomb column is recomputed from the simulated velocity as it runs.
+    /// The friction input column w of each segment (from the measured output, fixed), if any.
     friction: Vec<Option<FrictionInput>>,
     rows: usize,
 }
@@ -254,7 +253,7 @@ impl<'a> Problem<'a> {
             .collect();
         let friction = segments
             .iter()
-            .map(|s| FrictionInput::new(structure.friction, s.output_counts))
+            .map(|s| FrictionInput::new(structure.friction, s.output_counts, CoulombSign::Measured))
             .collect();
         let first = structure.first_row();
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();

@@ -27,14 +27,15 @@
 //!
 //! The column above is what least squares (ARX) regresses on. Output error instead puts the
 //! friction at the input, through B(z), in volts ([`mod@crate::identify::input_friction`]), and
-//! its Coulomb sign comes from the **simulated** velocity (the same dead band; the measured σ
-//! only before the simulation starts): the friction acts on the motor's velocity, while the
-//! measured angle rings with the beam mode, so near a reversal the measured Δy changes sign with
-//! the ringing, not with the motor. Measured on the default rig (seed 0, zero-mean experiment,
-//! the term still in the equation): with the measured σ the recommended model read K 1.06 % low
-//! (0.15 % with the mode switched off, +0.01 % with the dry friction off); with the simulated
-//! σ, 0.16 % high. Smoothing the measured Δy over three intervals, or a wider dead band (2, 3,
-//! 5 counts), made it worse.
+//! its Coulomb sign in the fits comes from the measured Δy **averaged over one period of the
+//! beam mode** (the same dead band), fixed before the fit: the friction acts on the motor's
+//! velocity, while the measured angle (and a simulated one carrying the mode) rings with the
+//! mode, so near a reversal the one-interval sign changes with the ringing, not with the motor.
+//! Measured on the default rig (seed 0, zero-mean experiment): while the term was in the
+//! equation, the one-interval measured σ read K 1.06 % low (0.15 % with the mode switched off,
+//! +0.01 % with the dry friction off), the simulated σ 0.16 % high, and smoothing over three
+//! intervals or a wider dead band (2, 3, 5 counts) made it worse; with the term through B, the
+//! simulated σ read −1.12 % and the mode-period mean −0.21 % (every figure in that module).
 //!
 //! Both are read in volts of equivalent input by [`crate::identify::FrictionEstimate`].
 //!

@@ -26,7 +26,8 @@
 //!   c applies, exactly when the integrator is imposed (c is the Δy equation's constant), to
 //!   within the integrator's distance from 1 for a free model. An output-error model runs its
 //!   input on u + f·w through the same B ([`simulate_input_friction`]), a Coulomb sign from the
-//!   simulated velocity;
+//!   simulated velocity (the fit took it from the measured one, fixed; a free-run simulation's
+//!   friction must oppose its own motion: [`mod@crate::identify::input_friction`]);
 //! - **fit %** = 100 (1 − ‖y − ŷ‖ / ‖y − mean(y)‖), MATLAB's NRMSE fit, over the samples the
 //!   model runs freely (k ≥ n). 100 is perfect; it is unbounded below (a drifting simulation can
 //!   score −1000 %). `None` when the measured signal is constant;
@@ -44,7 +45,7 @@ use serde::Serialize;
 use super::{MeasuredTraces, Traces};
 
 use crate::error::Result;
-use crate::identify::input_friction::FrictionInput;
+use crate::identify::input_friction::{CoulombSign, FrictionInput};
 use crate::identify::model::FittedModel;
 use crate::identify::structure::{FrictionTerm, Method, Segment};
 use crate::lti::{Discrete, TransferFunction, synthetic_division};
@@ -237,8 +238,9 @@ pub enum Simulated {
 }
 
 /// Free-run simulation of `form` on the input with its friction, u + f·w, initialized like
-/// [`simulate`]: the form output error fits ([`mod@crate::identify::input_friction`]; f in
-/// volts, a Coulomb term's sign from the simulated velocity). `measured` is the measured output
+/// [`simulate`]: the form output error fits, f in volts, a Coulomb term's sign from the
+/// simulated velocity, solved per interval (the fits fix it from the measured velocity instead;
+/// [`mod@crate::identify::input_friction`] says why each). `measured` is the measured output
 /// (counts) the first signs come from.
 pub fn simulate_input_friction(
     form: &LagForm,
@@ -248,7 +250,7 @@ pub fn simulate_input_friction(
     start: usize,
     simulated: Simulated,
 ) -> Vec<f64> {
-    let Some(mut friction) = FrictionInput::new(term, measured) else {
+    let Some(mut friction) = FrictionInput::new(term, measured, CoulombSign::Simulated) else {
         return simulate(form, s, u, &[], start);
     };
     let mut out = s.to_vec();

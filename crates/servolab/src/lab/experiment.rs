@@ -52,11 +52,12 @@
 //! the dry friction off): on the rig the friction torque acts where the input does and reaches
 //! the encoder through the mode, B(z)/A(z)·(u − Fc·sgn ω), and at each reversal the mode rang.
 //! Output error now puts it there ([`mod@crate::identify::input_friction`]): the closed-loop
-//! data read K −0.15 %, p −0.8 % (`vary = 0.2`, seeds 1–10: K within +0.6 %). **What is left**:
-//! the zero-mean experiment reads K −1.1 % (seed 0; worst +3.1 % at seed 2 of `vary = 0.2`),
-//! −0.2 % with the mode off and +0.01 % with the dry friction off: the Coulomb sign is taken
-//! from the model's simulated angle, which rings with the mode, while the rig's friction
-//! follows the motor's velocity.
+//! data read K −0.15 %, p −0.8 % (`vary = 0.2`, seeds 1–10: K within +0.6 %), but the zero-mean
+//! experiment K −1.1 % (seed 0; +3.1 % at seed 2 of `vary = 0.2`): the Coulomb sign was taken
+//! from the model's simulated angle, which rings with the mode, while the rig's friction follows
+//! the motor's velocity. With the fits' sign from the measured velocity averaged over one mode
+//! period, the zero-mean experiment reads K −0.2 % (seeds 1–10: −0.8 … +2.2 %) and the
+//! closed-loop one −0.8 %, p −1.7 % (seeds 1–10: −1.3 … +0.2 %).
 //!
 //! **Randomness** is ChaCha8 seeded with the seed on stream 0 ([`SIGNAL_STREAM`]): the binary
 //! sequence is drawn first, then the normal one (`rand_distr::StandardNormal`). Parameter
