@@ -371,9 +371,10 @@ fn text_prints_every_models_sentences_as_in_the_json() {
     let json = servolab().args(args).arg("--json").assert().success();
     let v: serde_json::Value = serde_json::from_slice(&json.get_output().stdout).unwrap();
     let table = v["identification"]["table"].as_array().unwrap();
-    // Every structure is in the table or among the failures, with its reason. Here oe1ic
-    // fails: at its optimum the Coulomb term (at the input, signed by the simulated velocity)
-    // has no effect on the simulated output, and the refinement says so.
+    // Every structure is in the table or among the failures, with its reason. An output-error
+    // structure may fail when its Coulomb term (at the input, signed by the measured velocity
+    // over one mode period) has no effect on the simulated output at its optimum; the
+    // refinement then says so.
     let failures = v["identification"]["failures"].as_array().unwrap();
     assert_eq!(
         table.len() + failures.len(),

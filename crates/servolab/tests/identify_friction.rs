@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 use serde::Deserialize;
 use servolab::identify::FittedModel;
-use servolab::identify::input_friction::coulomb_input;
+use servolab::identify::input_friction::{coulomb_input, mode_period_samples};
 use servolab::identify::{
     Feedback, FrictionTerm, Identification, IdentifyOptions, ImposedInputTerms, Method,
     ModelStructure, OeOptions, Segment, fit_arx, identify, refine_output_error,
@@ -80,7 +80,11 @@ fn offset_and_coulomb_fits_match_numpy_and_scipy() {
     let fixture: Fixture = serde_json::from_str(text).unwrap();
     let t = fixture.sample_time_s;
     for set in [&fixture.sets.one_way, &fixture.sets.reversing] {
-        assert_eq!(coulomb_input(&set.output_counts), set.coulomb_input);
+        // The oracle's window is 25/7.5 intervals, the mode period at the fixture's T = 0.04 s.
+        assert_eq!(
+            coulomb_input(&set.output_counts, mode_period_samples(t)),
+            set.coulomb_input
+        );
     }
     for fit in &fixture.fits {
         let set = match fit.data.as_str() {

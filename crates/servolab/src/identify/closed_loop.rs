@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, DifferenceEquation};
 use crate::error::{Error, Result};
-use crate::identify::input_friction::{CoulombSign, FrictionInput};
+use crate::identify::input_friction::{CoulombSign, FrictionInput, mode_period_samples};
 use crate::identify::model::{FittedModel, regressed_signal};
 use crate::identify::oe::{OeOptions, SimulationError, minimize_simulation_error};
 use crate::identify::structure::{ModelStructure, Segment, Variant};
@@ -177,7 +177,13 @@ pub fn refine(
             controller,
             command_limit_v,
         } => {
-            let problem = LoopProblem::new(segments, start.structure, controller, command_limit_v)?;
+            let problem = LoopProblem::new(
+                segments,
+                start.structure,
+                controller,
+                command_limit_v,
+                sample_time_s,
+            )?;
             minimize_simulation_error(&problem, start, sample_time_s, options)
         }
     }
@@ -211,8 +217,12 @@ impl<'a> LoopProblem<'a> {
         structure: ModelStructure,
         controller: Controller,
         limit_v: f64,
+        sample_time_s: f64,
     ) -> Result<Self> {
         let controller = controller.difference_equation();
+        let sign = CoulombSign::Measured {
+            period_samples: mode_period_samples(sample_time_s),
+        };
         let first = structure.first_row();
         let mut out = Vec::with_capacity(segments.len());
         for segment in segments {
@@ -223,11 +233,7 @@ impl<'a> LoopProblem<'a> {
                 signal: regressed_signal(segment.output_counts, structure.variant),
                 test,
                 measured_v: run_controller(&controller, &error),
-                friction: FrictionInput::new(
-                    structure.friction,
-                    segment.output_counts,
-                    CoulombSign::Measured,
-                ),
+                friction: FrictionInput::new(structure.friction, segment.output_counts, sign),
             });
         }
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();
@@ -431,7 +437,13 @@ mod tests {
             signal: vec![0.0; r.len()],
             test: r.to_vec(),
             measured_v: vec![0.0; r.len()],
-            friction: FrictionInput::new(structure.friction, &seg_y, CoulombSign::Measured),
+            friction: FrictionInput::new(
+                structure.friction,
+                &seg_y,
+                CoulombSign::Measured {
+                    period_samples: mode_period_samples(0.04),
+                },
+            ),
         };
         let problem = LoopProblem {
             segments: Vec::new(),
@@ -492,7 +504,7 @@ mod tests {
                 input_v: &u,
                 output_counts: &y,
             }];
-            let problem = LoopProblem::new(&seg, structure, PD, 4.0).unwrap();
+            let problem = LoopProblem::new(&seg, structure, PD, 4.0, 0.04).unwrap();
             let theta: Vec<f64> = truth.iter().map(|t| t * 1.0005).collect();
             assert_jacobian_matches(&problem, &theta, |p| 1e-6 * theta[p].abs().max(1e-3), 1e-4);
         }

@@ -33,9 +33,9 @@
 //! acts on the measured angle, downstream of the motor (`docs/domain.md`). Both the measured
 //! Δy and the simulated Δŷ of a model carrying the mode ring with it, so near each reversal
 //! their sign flips with the ringing, not with the motor. The mean over one period of a
-//! sinusoid is zero, so the mean of Δy over one mode period, [`MODE_PERIOD_SAMPLES`] =
-//! 25/7.5 = 3.33 intervals (the interval itself and its neighbours whole, 1/6 of each next
-//! one), keeps the motor's velocity and drops the ringing (to 3 % of its amplitude at 7.5 Hz,
+//! sinusoid is zero, so the mean of Δy over one mode period ([`mode_period_samples`] of the
+//! data's T: 25/7.5 = 3.33 intervals at the brief's 25 Hz, the interval itself and its
+//! neighbours whole and 1/6 of each next one; 6.67 at 50 Hz) keeps the motor's velocity and drops the ringing (to 3 % of its amplitude at 7.5 Hz,
 //! 24 % at 6 Hz and 10 % at 9 Hz, the range of `vary = 0.2`). A window of whole intervals is
 //! either shorter (3: 13 % left at 7.5 Hz) or longer (5) than the period. Measured on the
 //! default rig, seed 0, zero-mean experiment (`crates/servolab/examples/identify_sweep.rs`,
@@ -69,9 +69,15 @@
 
 use crate::identify::structure::{FrictionTerm, velocity_sign};
 
-/// The beam mode's period in sample intervals, 25 Hz / 7.5 Hz (`docs/domain.md`): the width of
-/// the window the fits' Coulomb sign averages the measured velocity over (module doc).
-pub const MODE_PERIOD_SAMPLES: f64 = 25.0 / 7.5;
+/// The beam mode's frequency, Hz (the rig's, `docs/domain.md`): the window the fits' Coulomb
+/// sign averages the measured velocity over is one period of it (module doc).
+pub const BEAM_MODE_HZ: f64 = 7.5;
+
+/// One period of the beam mode in sample intervals at `sample_time_s`: 1/(7.5 Hz · T), 3.33 at
+/// the brief's 25 Hz and 6.67 at 50 Hz; the width of [`coulomb_input`]'s window.
+pub fn mode_period_samples(sample_time_s: f64) -> f64 {
+    1.0 / (BEAM_MODE_HZ * sample_time_s)
+}
 
 /// The fits' Coulomb input w(m), m = 0 … N−1, of a measured output (counts): the sign of the
 /// measured velocity averaged over one beam-mode period centred on the held interval (m, m + 1),
@@ -87,37 +93,41 @@ pub const MODE_PERIOD_SAMPLES: f64 = 25.0 / 7.5;
 /// // The ringing alone reverses the measured velocity over (8, 9) ...
 /// assert!(y[9] - y[8] < -1.0);
 /// // ... but not its mean over one mode period: w(8) (the interval (8, 9)) stays +1.
-/// let w = coulomb_input(&y);
+/// let w = coulomb_input(&y, 25.0 / 7.5);
 /// assert!(w[2..13].iter().all(|&s| s == 1.0));
 /// assert_eq!(w[15], 0.0);
 /// ```
-pub fn coulomb_input(output_counts: &[f64]) -> Vec<f64> {
+pub fn coulomb_input(output_counts: &[f64], period_samples: f64) -> Vec<f64> {
     let n = output_counts.len();
     let dy = |j: usize| output_counts[j] - output_counts[j - 1];
-    // A box of MODE_PERIOD_SAMPLES intervals centred on interval j: j and its neighbours whole,
-    // the rest (1/6 of an interval) from each of j ± 2.
-    let edge = (MODE_PERIOD_SAMPLES - 3.0) / 2.0;
+    // A box of `period_samples` intervals centred on interval j: j and its `half` neighbours on
+    // each side whole, the rest (`edge` of an interval) from each of j ± (half + 1). A period
+    // shorter than one interval (a mode above the Nyquist frequency) leaves the plain Δy.
+    let period = period_samples.max(1.0);
+    let half = ((period - 1.0) / 2.0).floor() as usize;
+    let edge = (period - (2 * half + 1) as f64) / 2.0;
     (0..n)
         .map(|m| {
             let j = m + 1;
             if j >= n {
                 0.0
-            } else if j < 3 || j + 2 >= n {
+            } else if j < half + 2 || j + half + 1 >= n {
                 velocity_sign(dy(j))
             } else {
-                let whole = dy(j - 1) + dy(j) + dy(j + 1);
-                velocity_sign((whole + edge * (dy(j - 2) + dy(j + 2))) / MODE_PERIOD_SAMPLES)
+                let whole = (j - half..=j + half).fold(0.0, |sum, i| sum + dy(i));
+                velocity_sign((whole + edge * (dy(j - half - 1) + dy(j + half + 1))) / period)
             }
         })
         .collect()
 }
 
 /// Where a Coulomb term's sign comes from (module doc).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum CoulombSign {
-    /// From the measured motion over one mode period, fixed before the fit ([`coulomb_input`]):
+    /// From the measured motion over one mode period of `period_samples` intervals
+    /// ([`mode_period_samples`] of the data's T), fixed before the fit ([`coulomb_input`]):
     /// output error's fits, open and closed loop.
-    Measured,
+    Measured { period_samples: f64 },
     /// From the simulated velocity, solved per interval as the simulation runs: the free-run
     /// simulations of validation.
     Simulated,
@@ -141,7 +151,9 @@ impl FrictionInput {
         let column = match (term, sign) {
             (FrictionTerm::None, _) => return None,
             (FrictionTerm::Offset, _) => vec![1.0; n],
-            (FrictionTerm::Coulomb, CoulombSign::Measured) => coulomb_input(output),
+            (FrictionTerm::Coulomb, CoulombSign::Measured { period_samples }) => {
+                coulomb_input(output, period_samples)
+            }
             (FrictionTerm::Coulomb, CoulombSign::Simulated) => (0..n)
                 .map(|m| {
                     output
@@ -211,12 +223,38 @@ impl FrictionInput {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
+
+    /// The window is one mode period at the data's T: at 50 Hz (6.67 intervals) a 7.5 Hz ringing
+    /// that reverses Δy on a forward motion leaves the sign forward, where the 25 Hz window (3.33
+    /// intervals) passes about sinc(1/2) = 64 % of it and reverses the sign.
+    #[test]
+    fn the_window_is_one_mode_period_at_the_data_sample_time() {
+        assert_eq!(mode_period_samples(0.04), 25.0 / 7.5);
+        assert!((mode_period_samples(0.02) - 50.0 / 7.5).abs() < 1e-12);
+        // Forward at 5 counts an interval, with a 10-count ringing at 7.5 Hz sampled at 50 Hz:
+        // its Δy swings by 2·10·sin(π·7.5/50) = 9.08 counts.
+        let y: Vec<f64> = (0..80)
+            .map(|k| 5.0 * k as f64 + 10.0 * (2.0 * PI * 7.5 * 0.02 * k as f64).sin())
+            .collect();
+        assert!(y.windows(2).any(|w| w[1] - w[0] < -1.0));
+        let right = coulomb_input(&y, mode_period_samples(0.02));
+        assert!(right[5..74].iter().all(|&s| s == 1.0), "{right:?}");
+        let wrong = coulomb_input(&y, mode_period_samples(0.04));
+        assert!(wrong[5..74].iter().any(|&s| s != 1.0), "{wrong:?}");
+    }
 
     #[test]
     fn offset_passes_through_the_dc_gain_and_coulomb_through_each_input_term_fixed_or_solved() {
         let y = [0.0, 5.0, 10.0, 15.0, 20.0];
-        let mut offset =
-            FrictionInput::new(FrictionTerm::Offset, &y, CoulombSign::Measured).unwrap();
+        let mut offset = FrictionInput::new(
+            FrictionTerm::Offset,
+            &y,
+            CoulombSign::Measured {
+                period_samples: 25.0 / 7.5,
+            },
+        )
+        .unwrap();
         let b = [2.0, 3.0];
         assert_eq!(offset.filtered(3, 1, &b, -0.1, 0.0, |x| x), 5.0);
         let mut coulomb =
@@ -241,14 +279,29 @@ mod tests {
         assert_eq!(delayed.filtered(3, 2, &b, -0.1, 0.0, |x| x), 5.0);
         delayed.settle(3, 2, -3.0);
         assert_eq!(delayed.at(2), -1.0);
-        assert!(FrictionInput::new(FrictionTerm::None, &y, CoulombSign::Measured).is_none());
+        assert!(
+            FrictionInput::new(
+                FrictionTerm::None,
+                &y,
+                CoulombSign::Measured {
+                    period_samples: 25.0 / 7.5
+                }
+            )
+            .is_none()
+        );
         // The measured sign is fixed: every term is the column's, whatever the simulation does.
-        let mut fixed =
-            FrictionInput::new(FrictionTerm::Coulomb, &y, CoulombSign::Measured).unwrap();
+        let mut fixed = FrictionInput::new(
+            FrictionTerm::Coulomb,
+            &y,
+            CoulombSign::Measured {
+                period_samples: 25.0 / 7.5,
+            },
+        )
+        .unwrap();
         assert_eq!(fixed.filtered(3, 1, &b, -0.1, -4.0, |x| x), 5.0);
         fixed.settle(3, 1, -3.0);
         fixed.settle(3, 2, -3.0);
-        assert_eq!(fixed.column, coulomb_input(&y));
+        assert_eq!(fixed.column, coulomb_input(&y, 25.0 / 7.5));
         assert_eq!(fixed.column, [1.0, 1.0, 1.0, 1.0, 0.0]);
     }
 }

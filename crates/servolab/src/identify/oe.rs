@@ -34,7 +34,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::identify::input_friction::{CoulombSign, FrictionInput};
+use crate::identify::input_friction::{CoulombSign, FrictionInput, mode_period_samples};
 use crate::identify::model::{Criteria, FittedModel, OeStop, Refinement, regressed_signal};
 use crate::identify::structure::{Method, ModelStructure, Segment, Variant};
 
@@ -67,7 +67,7 @@ pub fn refine_output_error(
     sample_time_s: f64,
     options: &OeOptions,
 ) -> Result<FittedModel> {
-    let problem = Problem::new(segments, start.structure);
+    let problem = Problem::new(segments, start.structure, sample_time_s);
     minimize_simulation_error(&problem, start, sample_time_s, options)
 }
 
@@ -246,14 +246,17 @@ impl SimulationError for Problem<'_> {
 }
 
 impl<'a> Problem<'a> {
-    fn new(segments: &'a [Segment<'a>], structure: ModelStructure) -> Self {
+    fn new(segments: &'a [Segment<'a>], structure: ModelStructure, sample_time_s: f64) -> Self {
+        let sign = CoulombSign::Measured {
+            period_samples: mode_period_samples(sample_time_s),
+        };
         let signals = segments
             .iter()
             .map(|s| regressed_signal(s.output_counts, structure.variant))
             .collect();
         let friction = segments
             .iter()
-            .map(|s| FrictionInput::new(structure.friction, s.output_counts, CoulombSign::Measured))
+            .map(|s| FrictionInput::new(structure.friction, s.output_counts, sign))
             .collect();
         let first = structure.first_row();
         let rows = segments.iter().map(|s| s.len().saturating_sub(first)).sum();
@@ -409,7 +412,7 @@ pub(crate) mod tests {
             imposed.with_friction(FrictionTerm::Offset),
             ModelStructure::free(2).with_friction(FrictionTerm::Coulomb),
         ] {
-            let problem = Problem::new(&seg, structure);
+            let problem = Problem::new(&seg, structure, 0.04);
             let theta: Vec<f64> = (0..structure.parameters())
                 .map(|i| 0.3 / (i + 1) as f64)
                 .collect();
