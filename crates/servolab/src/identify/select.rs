@@ -18,9 +18,9 @@
 //! not: without a sensible model to compare with, the zero test's second half cannot be made).
 //! These are the failures that would mislead a design (a drifting or unstable model, a
 //! non-minimum-phase zero); a near cancellation, a negative real pole or a missed step velocity
-//! are not. On the rig's zero-mean experiment at `vary = 0.2`, every model misses the step's
-//! final velocity at seeds 3 and 4, and the best scores were an oe6c with a real zero at 4.06
-//! (seed 3) and, among those whose poles and zeros pass, an oe2ic with one at 6.16 (seed 4).
+//! are not. The case arose on the rig's zero-mean experiment at `vary = 0.2` with an earlier
+//! friction term (every model missing the step's final velocity, the best score an oe6c with a
+//! real zero at 4.06); the sweep's current rows are in `docs/identification-sweep.md`.
 //! The user can override the choice by label (`--choose oe4i`).
 //!
 //! A model **makes physical sense** (`docs/domain.md`: current → velocity K/(Js + B) and an integrator,
