@@ -676,7 +676,7 @@ fn lab_file_round_trips() {
 }
 
 /// The loop broken at the plant input, L(z), against the controller that runs on the rig: the
-/// plant driven by a chirp-like u(k), the controller fed y(k) and u(k − 1) with r = 0, its
+/// plant driven by a chirp-like u(k), the controller fed y(k) and its own v(k − 1) with r = 0, its
 /// command v(k) equals −L(z) u(k) by L's difference equation to 1e-9 of the largest |v|; and
 /// 1 + L = 0 at the closed-loop poles with the estimator poles (separation principle), to 1e-7
 /// relative to |1 + L|'s scale (|den| at the pole), for every estimator kind, with and without
@@ -767,7 +767,8 @@ fn plant_input_loop_is_the_running_controller() {
         let mut v = Vec::with_capacity(samples);
         for k in 0..samples {
             let y = plant.h.dot(&x);
-            let applied_prev = if k == 0 { 0.0 } else { u[k - 1] };
+            // Broken at the plant input, the controller is told its own command was applied.
+            let applied_prev = if k == 0 { 0.0 } else { v[k - 1] };
             v.push(if d.estimator.is_some() {
                 c.command(&mut state, k, 0.0, y, applied_prev)
             } else {

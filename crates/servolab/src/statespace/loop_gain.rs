@@ -4,20 +4,27 @@
 //! Cut the loop where the command enters the plant, drive the plant with u(k), and read the
 //! command v(k) the controller computes from the plant's output (the reference and every
 //! feed-forward at zero, nothing clipped, so conditional integration never stops the
-//! integrator). Then v = −L(z) u, with the same sign as Part I's L = D G under u = −D y. The
-//! states are ξ = [x; m; x_I]: the plant's x, the estimator's memory m and the integrator x_I,
-//! with y = Hx and, from [`crate::statespace::estimator`] and [`crate::statespace::controller`]:
+//! integrator). The controller's estimator is fed the command the controller computed, v, as
+//! on the rig, where it knows the command it sent and not the torque the plant turns it into:
+//! a gain or phase error at the plant input is then outside the estimator, which is what the
+//! margins must measure (MATLAB's `reg` forms the same observer-based regulator from y to u).
+//! Fed the plant's u instead, the estimator would see the perturbation and L would be the
+//! full-state loop K(zI − Φ)⁻¹Γ whatever the estimator, by construction. Then v = −L(z) u, with
+//! the same sign as Part I's L = D G under u = −D y. The states are ξ = [x; m; x_I]: the
+//! plant's x, the estimator's memory m and the integrator x_I, with y = Hx and, from
+//! [`crate::statespace::estimator`] and [`crate::statespace::controller`]:
 //!
-//! - prediction: m(k+1) = (Φ − L_p H) m + Γu + L_p H x, x̂ = m;
-//! - current: m(k+1) = (I − L_c H)(Φ m + Γu) + L_c y(k+1), y(k+1) = H(Φx + Γu), x̂ = m;
-//! - reduced: m(k+1) = (Φ'_bb − L_r Φ'_ab) m + (Φ'_ba − L_r Φ'_aa) y + (Γ'_b − L_r Γ'_a) u +
+//! - prediction: m(k+1) = (Φ − L_p H) m + Γv + L_p H x, x̂ = m;
+//! - current: m(k+1) = (I − L_c H)(Φ m + Γv) + L_c y(k+1), y(k+1) = H(Φx + Γu), x̂ = m;
+//! - reduced: m(k+1) = (Φ'_bb − L_r Φ'_ab) m + (Φ'_ba − L_r Φ'_aa) y + (Γ'_b − L_r Γ'_a) v +
 //!   L_r y(k+1), x̂ = T⁻¹ [y; m];
 //! - no estimator: x̂ = x (the state measured);
 //! - integral action: x_I(k+1) = x_I + y(k) (the integrator adds the last error);
 //!
 //! and v = −K x̂ − K_i x_I. L(z) = −C (zI − A)⁻¹ B of that realization, by
 //! [`crate::statespace::realize::transfer_function`]. By the separation principle the zeros of
-//! 1 + L are the closed-loop poles with the estimator poles: a test checks it.
+//! 1 + L are the closed-loop poles with the estimator poles: a test checks it, and that the
+//! controller as it runs, fed its own command, gives v = −L u.
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -68,6 +75,9 @@ fn plant_input_realization(design: &Design) -> Result<StateSpace> {
     b.rows_mut(0, n).copy_from(gamma);
     // x̂ = E_x x + E_m m: the estimate as a map of the states.
     let (mut ex, mut em) = (DMatrix::identity(n, n), DMatrix::zeros(n, m));
+    // The part of the estimator's input column that is its model's own command (it is fed the
+    // command the controller computed, v); the rest comes through the measured y(k + 1).
+    let mut own = DVector::zeros(m);
     if let Some(e) = estimator {
         let l = &e.gain;
         let (amm, amx, bm): (DMatrix<f64>, DMatrix<f64>, DVector<f64>) = match (&e.reduced, e.form)
@@ -81,15 +91,20 @@ fn plant_input_realization(design: &Design) -> Result<StateSpace> {
                 let bu = r.gamma.rows(1, m) - l * gamma_a;
                 let amm = phi_bb - l * phi_ab;
                 let amx = &by * &ht + l * (&ht * phi);
-                let bm = bu + l * h.dot(gamma);
+                let bm = &bu + l * h.dot(gamma);
                 let t_inv = &r.t_inverse;
                 ex = t_inv.columns(0, 1) * &ht;
                 em = t_inv.columns(1, m).into_owned();
+                own = bu;
                 (amm, amx, bm)
             }
-            (None, GainForm::Prediction) => (phi - l * &ht, l * &ht, gamma.clone()),
+            (None, GainForm::Prediction) => {
+                own = gamma.clone();
+                (phi - l * &ht, l * &ht, gamma.clone())
+            }
             (None, _) => {
                 let i_lh = DMatrix::identity(n, n) - l * &ht;
+                own = &i_lh * gamma;
                 (&i_lh * phi, l * (&ht * phi), gamma.clone())
             }
         };
@@ -112,6 +127,14 @@ fn plant_input_realization(design: &Design) -> Result<StateSpace> {
         a[(i, i)] = 1.0;
         a.view_mut((i, 0), (1, n)).copy_from(&ht);
         c[i] = -ki;
+    }
+    // The estimator's own command is v = c·ξ, not the plant's u: its column moves from B into A.
+    if m > 0 {
+        let moved = &own * c.transpose();
+        let mut rows = a.rows_mut(n, m);
+        rows += moved;
+        let mut bm = b.rows_mut(n, m);
+        bm -= &own;
     }
     Ok(StateSpace {
         phi: a,
