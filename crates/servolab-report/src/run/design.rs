@@ -245,12 +245,12 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
              model with a Coulomb-sized load step leaves {} counts: {}",
             format::number(h, 3),
             format::number(s.hold_error_counts, 3),
-            if h > 2.0 * s.hold_error_counts.max(0.5) {
-                "friction sticks the beam short of the target (a dead band the linear model \
-                 does not have), which integral action only removes slowly if at all."
-            } else {
-                "the friction's effect is as the model with the load step predicts."
-            }
+            hold_words(
+                m.chatter_v,
+                r.config.design.constraints.max_chatter_v,
+                h,
+                s.hold_error_counts
+            )
         ));
     }
     if m.saturated_fraction > 0.0 {
@@ -261,6 +261,38 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
     }
     out
 }
+
+/// Why the rig's hold error `lab` differs from the linear model's with the Coulomb-sized load
+/// step, `model`, or that it does not (`chatter_v` the rig run's chatter against the limit
+/// `chatter_limit`): a loop that chatters is not at rest in the hold at all;
+/// more than [`HOLD_RATIO`] times the model's is friction sticking the beam short; less than
+/// the model's over that factor is the model's constant load acting on a beam at rest, which
+/// real friction does not do.
+fn hold_words(chatter_v: f64, chatter_limit: f64, lab: f64, model: f64) -> String {
+    if chatter_v > chatter_limit {
+        return format!(
+            "the command chatters on the rig ({} V, limit {} V), so the beam is not at rest in \
+             the hold and the error is that motion's, not friction's.",
+            format::number(chatter_v, 3),
+            format::number(chatter_limit, 3)
+        );
+    }
+    let floor = model.max(0.5);
+    if lab > HOLD_RATIO * floor {
+        "friction sticks the beam short of the target (a dead band the linear model does not \
+         have), which integral action only removes slowly if at all."
+            .into()
+    } else if lab * HOLD_RATIO < model {
+        "less than that model predicts, because its load keeps pushing a beam at rest, while \
+         the rig's friction only opposes motion: a beam that has stopped stays until the command exceeds the breakaway."
+            .into()
+    } else {
+        "within a factor of 1.5 of it, so the friction acts about as that load step does.".into()
+    }
+}
+
+/// The rig's hold error and the model's count as alike within this factor ([`hold_words`]).
+const HOLD_RATIO: f64 = 1.5;
 
 /// The line a closed design shows: its RMS predicted and on the rig, and what it misses.
 fn summary_line(
@@ -642,4 +674,20 @@ pub(crate) fn run_plots(
         );
     }
     vec![tracking, error, command]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::hold_words;
+
+    /// Each reading of the hold error follows its figures: chatter first, then the ratio.
+    #[test]
+    fn the_hold_sentence_follows_the_ratio_and_the_chatter() {
+        assert!(hold_words(0.9, 0.05, 133.0, 12.2).contains("chatters on the rig (0.9 V"));
+        assert!(hold_words(0.01, 0.05, 23.6, 12.4).contains("sticks the beam short"));
+        assert!(hold_words(0.01, 0.05, 25.7, 122.0).contains("less than that model predicts"));
+        assert!(hold_words(0.01, 0.05, 17.1, 15.0).contains("within a factor of 1.5"));
+        // Below half a count the model's figure is the floor: 1 count against 0.4 is alike.
+        assert!(hold_words(0.01, 0.05, 0.7, 0.4).contains("within a factor of 1.5"));
+    }
 }
