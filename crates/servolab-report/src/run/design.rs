@@ -246,7 +246,7 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
             format::number(h, 3),
             format::number(s.hold_error_counts, 3),
             hold_words(
-                m.chatter_v,
+                hold_chatter_v(&lab.samples, servolab::pipeline::HOLD_S),
                 r.config.design.constraints.max_chatter_v,
                 h,
                 s.hold_error_counts
@@ -263,15 +263,15 @@ fn rig_words(r: &RunResult, d: &DesignOutcome) -> String {
 }
 
 /// Why the rig's hold error `lab` differs from the linear model's with the Coulomb-sized load
-/// step, `model`, or that it does not (`chatter_v` the rig run's chatter against the limit
-/// `chatter_limit`): a loop that chatters is not at rest in the hold at all;
+/// step, `model`, or that it does not (`chatter_v` the command's chatter over the hold, against
+/// the limit `chatter_limit`): a loop that chatters is not at rest in the hold at all;
 /// more than [`HOLD_RATIO`] times the model's is friction sticking the beam short; less than
 /// the model's over that factor is the model's constant load acting on a beam at rest, which
 /// real friction does not do.
 fn hold_words(chatter_v: f64, chatter_limit: f64, lab: f64, model: f64) -> String {
     if chatter_v > chatter_limit {
         return format!(
-            "the command chatters on the rig ({} V, limit {} V), so the beam is not at rest in \
+            "the command chatters through it ({} V, limit {} V), so the beam is not at rest in \
              the hold and the error is that motion's, not friction's.",
             format::number(chatter_v, 3),
             format::number(chatter_limit, 3)
@@ -289,6 +289,20 @@ fn hold_words(chatter_v: f64, chatter_limit: f64, lab: f64, model: f64) -> Strin
     } else {
         "within a factor of 1.5 of it, so the friction acts about as that load step does.".into()
     }
+}
+
+/// The applied command's chatter over the last `hold_s` seconds of a run (the samples
+/// [`servolab::design::verdict::hold_error_counts`] averages).
+fn hold_chatter_v(samples: &servolab::simulate::LoopSamples, hold_s: f64) -> f64 {
+    let Some(&end) = samples.time_s.last() else {
+        return 0.0;
+    };
+    let first = samples
+        .time_s
+        .iter()
+        .position(|t| *t >= end - hold_s - 1e-9)
+        .unwrap_or(0);
+    servolab::simulate::chatter(&samples.command_v[first..])
 }
 
 /// The rig's hold error and the model's count as alike within this factor ([`hold_words`]).
@@ -683,7 +697,7 @@ mod tests {
     /// Each reading of the hold error follows its figures: chatter first, then the ratio.
     #[test]
     fn the_hold_sentence_follows_the_ratio_and_the_chatter() {
-        assert!(hold_words(0.9, 0.05, 133.0, 12.2).contains("chatters on the rig (0.9 V"));
+        assert!(hold_words(0.9, 0.05, 133.0, 12.2).contains("chatters through it (0.9 V"));
         assert!(hold_words(0.01, 0.05, 23.6, 12.4).contains("sticks the beam short"));
         assert!(hold_words(0.01, 0.05, 25.7, 122.0).contains("less than that model predicts"));
         assert!(hold_words(0.01, 0.05, 17.1, 15.0).contains("within a factor of 1.5"));
