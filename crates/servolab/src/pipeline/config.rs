@@ -663,7 +663,7 @@ travel_limit_counts = 1500.0  # the bumpers, ± counts from the start
 
 [lab.ensemble]                # the submitted design of each form is the one with the lowest
                               # worst-case RMS over the lab rig and these varied rigs, among
-                              # those meeting every specification (on every rig: ≤ 5 %
+                              # those meeting every design constraint (on every rig: ≤ 5 %
                               # saturated, off the bumpers)
 count = 4                     # varied rigs besides the lab rig (0: the lab rig alone)
 variation_fraction = 0.2      # each physical parameter varied by up to ± this fraction

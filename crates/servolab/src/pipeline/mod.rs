@@ -30,7 +30,7 @@
 //!
 //! The submitted controller of each form is written as `<initials><type>.m`: after the lab
 //! stage, the placed or tuned design with the lowest worst-case RMS over the lab rig and its
-//! varied rigs among those meeting every specification ([`stages::choose_on_rig`]); without a
+//! varied rigs among those meeting every design constraint ([`stages::choose_on_rig`]); without a
 //! rig, the tuned design when there is one, else the pole-placement design.
 //!
 //! Same configuration, same results: every stage is deterministic, and nothing time- or

@@ -573,8 +573,9 @@ fn ensemble_words(e: &EnsembleFigures) -> String {
 
 /// The submitted design of each lab form chosen on the rigs: of its placed and tuned designs,
 /// the one with the lowest worst-case RMS over the lab rig and its varied rigs
-/// ([`EnsembleFigures::worst_rms_error_counts`]) among those that meet every specification over
-/// the model set and on every rig (not saturated over 5 %, off the bumpers); when none does,
+/// ([`EnsembleFigures::worst_rms_error_counts`]) among those that meet every design constraint:
+/// the tuners' limits `c` over the model set (its PM limit is the tuners' 30°, below the lab's
+/// 40°, which the report flags) and on every rig not saturated over 5 %, off the bumpers; when none does,
 /// the tuned design stays, its misses named. Each design's [`DesignOutcome::choice`] says why.
 pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
     for kind in ControllerKind::ALL.into_iter().filter(|k| is_lab_form(*k)) {
@@ -606,11 +607,12 @@ pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
             d.choice = match (why, best) {
                 (_, Some((chosen, _))) if i == chosen => format!(
                     "submitted: the lowest worst-case lab RMS over the rigs of its form among \
-                     the designs that meet every specification ({own})"
+                     the designs that meet every design constraint (the tuners' limits over the \
+                     model set; on every rig at most 5 % saturated, off the bumpers) ({own})"
                 ),
                 (Some(why), None) if d.submitted => format!(
-                    "submitted although it {why}: no design of its form meets every \
-                     specification, so the tuned one stays ({own})"
+                    "submitted although it {why}: no design of its form meets every design \
+                     constraint, so the tuned one stays ({own})"
                 ),
                 (Some(why), _) => format!("not submitted: it {why} ({own})"),
                 (None, best) => format!(
