@@ -80,7 +80,7 @@ fn realization_blocks(z: &Realization) -> Vec<Block> {
             "physical coordinates: a steady ramp is the state [r, ṙ, 0, 0], the last two states span the beam mode's invariant subspace (q₁ its part of the measurement, q₂ its rate)"
         }
         Coordinates::ObserverCanonical => {
-            "observer canonical form (the model has no position/velocity/mode coordinates here)"
+            "observer canonical form (the model has no position/velocity/mode coordinates here, so no LQR is made: Bryson's rule weighs position, velocity and the mode, which these states are not)"
         }
     };
     let poles: Vec<String> = z.open_loop_poles.iter().map(complex_text).collect();
@@ -354,10 +354,13 @@ const MARGIN_DB_SAME: f64 = 0.1;
 const MARGIN_DEG_SAME: f64 = 0.5;
 const MS_SAME: f64 = 0.01;
 
-/// The best Part I design on the rig (or predicted without a rig): its form and RMS.
+/// The best submitted Part I design on the rig (or predicted without a rig): its form and RMS.
+/// Only submitted designs compete: a placed design that misses its constraints is not the
+/// comparison a student would make.
 fn best_part_one(r: &RunResult) -> Option<(String, f64)> {
     r.designs
         .iter()
+        .filter(|d| d.submitted)
         .filter_map(|d| {
             let rms = match &d.lab {
                 Some(l) => Some(l.metrics.rms_error_counts),
@@ -426,7 +429,7 @@ fn discussion(r: &RunResult, ss: &StateSpaceStage) -> String {
     }
     if let Some((form, rms)) = best_part_one(r) {
         text.push_str(&format!(
-            "Part I's best design, {form}, gives {} counts. ",
+            "Part I's best submitted design, {form}, gives {} counts. ",
             format::number(rms, 4)
         ));
     }
