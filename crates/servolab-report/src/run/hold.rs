@@ -31,9 +31,13 @@ pub(super) fn blocks(r: &RunResult, figures: &mut Figures) -> Result<Vec<Block>>
         2,
         &hold_plots(r, &[pd.0, pid.0]),
         &format!(
-            "The final {} s hold on the {}: the error and the command of the submitted PD and PID, with the identified breakaway (static friction) level of the command.",
+            "The final {} s hold on the {}: the error and the command of the submitted PD and PID, {}.",
             format::number(HOLD_S, 3),
-            lab_label(r)
+            lab_label(r),
+            match r.identification.friction.static_v {
+                Some(_) => "with the identified breakaway (static friction) level of the command",
+                None => "without a breakaway level: the data show no breakaway from rest, so static friction is not identified",
+            }
         ),
     )?;
     Ok(vec![Block::Paragraph(words(r, pd, pid)), plot])
