@@ -137,8 +137,9 @@ impl fmt::Display for ModelWarning {
         match self {
             ModelWarning::SlightlyUnstableIntegrator { pole } => write!(
                 f,
-                "integrator estimated at z = {pole:.5}, just outside the unit circle: the free-run \
-                 simulation drifts (the differentiated comparison removes it; or impose it)"
+                "integrator estimated at z = 1 + {:.2e}, just outside the unit circle: the free-run \
+                 simulation drifts (the differentiated comparison removes it; or impose it)",
+                pole - 1.0
             ),
             ModelWarning::UnstablePole { pole, magnitude } => write!(
                 f,
