@@ -59,6 +59,10 @@ pub struct PlantInputLoop {
 
 /// The realization of the loop from the plant input u to the controller's command v (module
 /// doc), with v = C ξ.
+///
+/// It is over 80 lines for a reason: the three estimator forms fill the same blocks of one
+/// realization (A's estimator rows, B's, and the estimator's own command column), and read side
+/// by side they are the check against the module doc's equations.
 fn plant_input_realization(design: &Design) -> Result<StateSpace> {
     let p = &design.plant;
     let n = p.order();
