@@ -624,8 +624,26 @@ pub fn choose_on_rig(designs: &mut [DesignOutcome], c: &Constraints) {
     }
 }
 
+/// A constraint this close to its limit (as a share of it) binds ([`binding_constraint`]).
+pub const BINDING_SLACK: f64 = 0.05;
+
+/// The tightest met constraint in words: it binds within [`BINDING_SLACK`], else it is only the
+/// nearest to its limit, with the share to spare.
+fn tightest_words(figure: &str, slack_fraction: f64) -> String {
+    if slack_fraction <= BINDING_SLACK {
+        format!("binds: {figure}")
+    } else {
+        format!(
+            "comes nearest its limit: {figure}, {:.0} % to spare",
+            100.0 * slack_fraction
+        )
+    }
+}
+
 /// The constraint that binds `d` over the model set: `binds: …` with the tightest figure when it
-/// meets every one, else `misses: …` with every missed one; `None` without a score.
+/// meets every one and that one is within [`BINDING_SLACK`] of its limit, `comes nearest its limit: …`
+/// (with the share to spare) when even the tightest has more room, else `misses: …` with every
+/// missed one; `None` without a score.
 pub fn binding_constraint(d: &DesignOutcome, c: &Constraints) -> Option<String> {
     let s = d.score.as_ref()?;
     let all = s.bindings(c);
@@ -636,8 +654,31 @@ pub fn binding_constraint(d: &DesignOutcome, c: &Constraints) -> Option<String> 
         .chain((s.spectral_radius >= 1.0).then(|| "closed loop unstable".to_string()))
         .collect();
     if missed.is_empty() {
-        all.first().map(|b| format!("binds: {}", b.figure))
+        all.first()
+            .map(|b| tightest_words(&b.figure, b.slack_fraction))
     } else {
         Some(format!("misses: {}", missed.join("; ")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tightest_words;
+
+    /// Ms 2.0000 of 2 binds; Ms 1.28 of 2 (36 % to spare) is only the nearest to its limit.
+    #[test]
+    fn a_constraint_binds_only_near_its_limit() {
+        assert_eq!(
+            tightest_words("Ms 2.0000 (limit 2)", 0.0),
+            "binds: Ms 2.0000 (limit 2)"
+        );
+        assert_eq!(
+            tightest_words("PM 31.2000° (limit 30°)", 0.04),
+            "binds: PM 31.2000° (limit 30°)"
+        );
+        assert_eq!(
+            tightest_words("Ms 1.2794 (limit 2)", 0.3603),
+            "comes nearest its limit: Ms 1.2794 (limit 2), 36 % to spare"
+        );
     }
 }
