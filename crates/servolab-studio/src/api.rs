@@ -429,8 +429,8 @@ impl Context {
     }
 }
 
-/// A figure's panels as SVG.
-fn draw(f: &Figure) -> ApiResult<Vec<String>> {
+/// A figure's panels as SVG (Part I's and Part II's).
+pub(crate) fn draw(f: &Figure) -> ApiResult<Vec<String>> {
     f.render_panels()
         .map_err(|e| ApiError::bad(format!("cannot draw a panel: {e}")))
 }

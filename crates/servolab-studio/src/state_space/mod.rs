@@ -28,7 +28,7 @@ use servolab::statespace::{ComplexValue, StateSpace};
 use servolab_report::single::Miss;
 use servolab_report::single_state_space::{StateSpaceAnalysis, analyze_state_space};
 
-use crate::api::{ApiError, ApiResult, Context, MAX_ABS_VALUE, RigRequest};
+use crate::api::{ApiError, ApiResult, Context, MAX_ABS_VALUE, RigRequest, draw};
 
 pub mod start;
 pub use start::{StartStateSpace, StateSpaceStart, start};
@@ -343,11 +343,6 @@ pub struct StateSpaceSaved {
     pub m_file: String,
     /// The RMS the file states.
     pub predicted_rms_error_counts: f64,
-}
-
-fn draw(f: &servolab_report::single::Figure) -> ApiResult<Vec<String>> {
-    f.render_panels()
-        .map_err(|e| ApiError::bad(format!("cannot draw a panel: {e}")))
 }
 
 /// The Bode panels of the loop broken at the plant input, none without that loop.

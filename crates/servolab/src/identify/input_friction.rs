@@ -103,7 +103,12 @@ pub fn coulomb_input(output_counts: &[f64], period_samples: f64) -> Vec<f64> {
     // A box of `period_samples` intervals centred on interval j: j and its `half` neighbours on
     // each side whole, the rest (`edge` of an interval) from each of j ± (half + 1). A period
     // shorter than one interval (a mode above the Nyquist frequency) leaves the plain Δy.
-    let period = period_samples.max(1.0);
+    // A period longer than the record (or not finite: T = 0) is cut to the record.
+    let period = if period_samples.is_finite() {
+        period_samples.clamp(1.0, n.max(1) as f64)
+    } else {
+        n.max(1) as f64
+    };
     let half = ((period - 1.0) / 2.0).floor() as usize;
     let edge = (period - (2 * half + 1) as f64) / 2.0;
     (0..n)
@@ -242,6 +247,10 @@ mod tests {
         assert!(right[5..74].iter().all(|&s| s == 1.0), "{right:?}");
         let wrong = coulomb_input(&y, mode_period_samples(0.04));
         assert!(wrong[5..74].iter().any(|&s| s != 1.0), "{wrong:?}");
+        // Bad periods do not panic: NaN, infinite (T = 0) and an empty record.
+        assert_eq!(coulomb_input(&y, f64::NAN).len(), y.len());
+        assert_eq!(coulomb_input(&y, mode_period_samples(0.0)).len(), y.len());
+        assert!(coulomb_input(&[], 3.3).is_empty());
     }
 
     #[test]
